@@ -236,3 +236,42 @@ def test_negatively_loaded_tip_trails_a_counter_rotating_vortex() -> None:
     off = replace(st, dual_vortex=False)
     res_off = run_free_wake(model, off.solver_settings(), record_markers=True)
     assert np.all(res_off.final_wake[0].g_tip2 == 0.0)
+
+
+def test_hover_tip_vortex_before_first_blade_passage_follows_landgrebe() -> None:
+    # Landgrebe's generalized hover wake (A. J. Landgrebe, "The wake geometry of a hovering helicopter rotor and
+    # its influence on rotor performance", J. AHS 17(4), 1972; Leishman, Principles of Helicopter Aerodynamics,
+    # 2nd ed. 2006, §10.3): before the first blade passage (ψ_w ≤ 2π/N_b) the tip vortex descends at
+    # z/R = k1 ψ_w, k1 = −0.25 (C_T/σ + 0.001 θ_tw[deg]), and contracts as r/R = A + (1 − A) exp(−Λ ψ_w),
+    # A = 0.78, Λ = 0.145 + 27 C_T. This first-passage descent sets the miss distance of the young vortex that
+    # the next blade meets. BO105 rotor at C_T = 0.00489 (2200 kg, sea level); the statistics are medians over all
+    # blades and the wake steps of the last revolution (the hover far wake is not steady in a free wake).
+    from offline_db_builder.vehicle import load_vehicle
+
+    tables = load_vehicle(None).to_dict()
+    m = tables["main_rotor"]
+    radius, omega, chord, n_b = m["radius_m"], m["omega_rad_s"], m["chord_m"], m["n_blades"]
+    ct, rho = 0.00489, 1.225
+    st = FreeWakeSettings(wake_step_deg=10.0, load_step_deg=2.0, n_r=16, wake_revolutions=2.0,
+                          min_revolutions=6, max_revolutions=8, tolerance=0.01)
+    model = rotor_model_from_tables(
+        m, speed_m_s=0.5, alpha_shaft_rad=0.0, thrust_n=ct * rho * math.pi * radius**2 * (omega * radius) ** 2,
+        density_kg_m3=rho, sound_speed_m_s=340.3, collective_rad=math.radians(7.35 - 0.75 * m["twist_deg"]),
+        settings=st, structure=tables.get("structure"),
+    )
+    res = run_free_wake(model, st.solver_settings(), record_markers=True)
+    assert res.thrust_n == pytest.approx(model.thrust_target_n, rel=0.03)
+    hist = res.tip_marker_history
+    assert hist is not None
+    sigma = n_b * chord / (math.pi * radius)
+    k1 = -0.25 * (ct / sigma + 0.001 * m["twist_deg"])
+    lam = 0.145 + 27.0 * ct
+    # height of the blade tip (precone + elastic coning), reference of the Landgrebe descent
+    z_tip = float(res.z_m[:, -1].mean()) + (radius - float(res.r_m[-1])) * math.sin(model.precone_rad)
+    for age_deg in (60.0, 90.0):
+        a = int(round(age_deg / st.wake_step_deg))
+        age = math.radians(age_deg)
+        z = float(np.median(hist[:, :, a, 2] - z_tip)) / radius
+        r = float(np.median(np.hypot(hist[:, :, a, 0], hist[:, :, a, 1]))) / radius
+        assert z == pytest.approx(k1 * age, rel=0.3), age_deg
+        assert r == pytest.approx(0.78 + 0.22 * math.exp(-lam * age), abs=0.03), age_deg
