@@ -12,8 +12,8 @@
 2. Noise: compact Farassat 1A (``acoustics``) on the measured microphone plane 2.215 m below the hub, BVISPL =
    energy sum of blade-passing harmonics 6–40, against ``bl-contour-meas.tec`` (frame in ``hart2_data``).
 3. Wake geometry (diagnostic, not a must-show item): the computed tip-vortex crossings of the PIV planes
-   y/R = ±0.4…±0.97 at the measured blade azimuths against ``dnw_{adv,ret}_bl53.tec`` (hub origin, wind-tunnel
-   axes: the solver's shaft frame rotated by the geometric shaft angle), height error per side.
+   y/R = ±0.4…±0.97 at the measured blade azimuths against ``dnw_{adv,ret}_bl53.tec`` (hub coordinate system,
+   as the files state: x downstream and z up the shaft, the solver's frame), height error per side.
 
 The reduced version (default) uses a coarse wake and is what the test suite runs; ``--full`` is the reported
 one.
@@ -156,8 +156,8 @@ def microphones_hub(x_m: Array, y_m: Array, below_hub_m: float, shaft_aft_rad: f
     return np.stack([p[:, 0] * ca - p[:, 2] * sa, p[:, 1], p[:, 0] * sa + p[:, 2] * ca], axis=-1)
 
 
-def vortex_plane_crossings(tip_frame_hub_m: Array, y_plane_m: float, shaft_aft_rad: float) -> Array:
-    """Where the tip-vortex chains of one instant cross the plane y = ``y_plane_m``, in wind-tunnel axes.
+def vortex_plane_crossings(tip_frame_hub_m: Array, y_plane_m: float, shaft_aft_rad: float = 0.0) -> Array:
+    """Where the tip-vortex chains of one instant cross the plane y = ``y_plane_m`` (hub axes by default).
 
     Parameters
     ----------
@@ -165,12 +165,13 @@ def vortex_plane_crossings(tip_frame_hub_m: Array, y_plane_m: float, shaft_aft_r
         Tip-vortex markers of all blades, hub frame (x aft, y advancing side, z up the shaft). [m]
     y_plane_m : float
     shaft_aft_rad : float
-        Shaft tilt aft; the wind-tunnel frame is the hub frame rotated about y by it. [rad]
+        Shaft tilt aft; 0 keeps the hub frame (the frame of the PIV files), the shaft angle gives wind-tunnel
+        axes (the hub frame rotated about y by it). [rad]
 
     Returns
     -------
     (n, 2)
-        (x downstream, z up) of the crossings, wind-tunnel axes with the origin at the hub. [m]
+        (x downstream, z up) of the crossings, origin at the hub. [m]
     """
     ca, sa = math.cos(shaft_aft_rad), math.sin(shaft_aft_rad)
     out: list[tuple[float, float]] = []
@@ -185,9 +186,14 @@ def vortex_plane_crossings(tip_frame_hub_m: Array, y_plane_m: float, shaft_aft_r
     return np.array(out, dtype=float).reshape(-1, 2)
 
 
-def _wake_geometry(result: FreeWakeResult, settings: FreeWakeSettings, radius_m: float, shaft_aft_rad: float
+def _wake_geometry(result: FreeWakeResult, settings: FreeWakeSettings, radius_m: float
                    ) -> tuple[dict[str, Any], list[tuple[str, Array, Array]]]:
-    """Height error of the computed tip vortices at the measured PIV points (nearest crossing in x)."""
+    """Height error of the computed tip vortices at the measured PIV points (nearest crossing in x).
+
+    The PIV files give the vortex centres in the hub coordinate system (their title: "location of center of
+    vortex in hub coordinate system"; x_hub, y_hub, z_hub), the frame of the solver's markers, so both are
+    compared there without the shaft rotation.
+    """
     wake_step_deg = settings.wake_step_deg
     # markers younger than the near wake are not rolled up yet (zero strength with tip roll-up)
     first = int(round(settings.near_wake_deg / wake_step_deg)) if settings.tip_rollup else 0
@@ -202,7 +208,7 @@ def _wake_geometry(result: FreeWakeResult, settings: FreeWakeSettings, radius_m:
         errs: list[float] = []
         for psi, y_r, pts in read_vortex_positions(side, "bl"):
             frame = hist[(int(round(psi / wake_step_deg)) - 1) % hist.shape[0]][:, first:]
-            cross = vortex_plane_crossings(frame, y_r * radius_m, shaft_aft_rad)
+            cross = vortex_plane_crossings(frame, y_r * radius_m)
             panels.append((f"ψ = {psi:g}°, y/R = {y_r:+.2f}", pts[:, [0, 2]], cross))
             for x_m, _, z_m in pts:
                 near = cross[np.abs(cross[:, 0] - x_m) < 0.25] if cross.size else cross
@@ -305,9 +311,9 @@ def _figures(
         np.ravel(axs)[0].legend(fontsize=7)
         np.ravel(axs)[0].set_xlim(-2.2, 2.2)
         np.ravel(axs)[0].set_ylim(-0.35, 0.4)
-        fig.supxlabel("x (downstream +) [m]")
-        fig.supylabel("z (up +) [m]")
-        fig.suptitle(f"HART II BL: tip-vortex crossings of the PIV planes ({tag})")
+        fig.supxlabel("x_hub (downstream +) [m]")
+        fig.supylabel("z_hub (up the shaft +) [m]")
+        fig.suptitle(f"HART II BL: tip-vortex crossings of the PIV planes, hub axes ({tag})")
         p = folder / f"hart2_wake_{tag}.png"
         fig.savefig(p, dpi=90)
         plt.close(fig)
@@ -350,9 +356,7 @@ def run_hart2(
         "cnm2_mean": {"computed": float(cn.mean()), "measured": float(cn_m.mean())},
         "bvi": {"computed": ev_c, "measured": ev_m},
     }
-    wake_report, wake_panels = _wake_geometry(
-        result, settings, model.radius_m, math.radians(float(h["shaft_angle_geometric_deg"]))
-    )
+    wake_report, wake_panels = _wake_geometry(result, settings, model.radius_m)
     report["wake_geometry"] = wake_report
     carpet_meas: CarpetMeasurement | None = None
     computed: Array | None = None

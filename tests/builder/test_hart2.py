@@ -35,8 +35,11 @@ def test_measured_carpet_maximum_and_frame() -> None:
     x, y, level = c.maximum()
     assert (x, y) == (0.5, 1.81) and level == pytest.approx(113.47)
     assert c.below_hub_m == pytest.approx(2.215)
-    # frame check: the advancing-side PIV planes of the vortex files are at y > 0
+    # frame check: the advancing-side PIV planes of the vortex files are at y > 0, and the files give the vortex
+    # centres in the hub coordinate system (their title), the frame of the solver's markers
     adv = read_vortex_positions("adv", "bl")
+    title = (HART / "dnw_adv_bl53.tec").read_text().splitlines()[0]
+    assert "hub coordinate system" in title
     ret = read_vortex_positions("ret", "bl")
     assert all(y > 0 for _, y, _ in adv) and all(y < 0 for _, y, _ in ret)
 
@@ -72,17 +75,18 @@ def test_reduced_hart2_free_wake_run() -> None:
     assert ev["advancing"]["peak_to_peak"] > 0.01 and ev["retreating"]["peak_to_peak"] > 0.01
     c = rep["carpet"]
     assert np.isfinite(c["computed_max"]["bvispl_db"])
-    # retreating-side tip vortices within 0.1 m RMS of the PIV centres (dnw_ret_bl53.tec, 15 points); the
+    # retreating-side tip vortices within 0.07 m RMS of the PIV centres (dnw_ret_bl53.tec, 15 points); the
     # advancing side is reported, not asserted: the computed wake sinks too early there (closing note, issue 5)
     g = rep["wake_geometry"]
     assert g["retreating"]["points"] >= 12 and g["advancing"]["points"] >= 20
-    assert g["retreating"]["rms_height_error_m"] < 0.1
+    assert g["retreating"]["rms_height_error_m"] < 0.07
 
 
 def test_vortex_plane_crossings_of_a_straight_chain() -> None:
     # a chain from (0, −1, 0) to (2, 1, 0.2) in the hub frame crosses y = 0 at (1, 0, 0.1); the wind-tunnel
     # frame is the hub frame rotated by the shaft tilt about y
     chain = np.stack([np.linspace(0.0, 2.0, 5), np.linspace(-1.0, 1.0, 5), np.linspace(0.0, 0.2, 5)], axis=-1)
+    assert hart2.vortex_plane_crossings(chain[None], 0.0) == pytest.approx(np.array([[1.0, 0.1]]))
     a = math.radians(5.0)
     got = hart2.vortex_plane_crossings(chain[None], 0.0, a)
     assert got.shape == (1, 2)
