@@ -93,6 +93,11 @@ class FreeWakeSettings:
     dual_vortex : bool
         With ``tip_rollup``, outboard trailers of the sign opposite to the peak (negatively loaded tip, the
         advancing side of HART II) roll up into a second, counter-rotating tip vortex.
+    inboard_far_wake : bool or None
+        True: the inboard trailers continue beyond the near wake as ``n_inboard`` lumped filaments (root vortex
+        and inboard sheet). False: they end with the near-wake sheet and the far wake is the tip vortex alone
+        (rolled-up wake). None (default, auto): the inboard far wake in hover, climb and low speed (μ < 0.1),
+        the rolled-up wake in edgewise flight (``loads.wake.solver.inboard_far_wake_active``).
     """
 
     wake_step_deg: float = 5.0
@@ -113,6 +118,7 @@ class FreeWakeSettings:
     chord_points: int = 3
     tip_rollup: bool = True
     dual_vortex: bool = True
+    inboard_far_wake: bool | None = None
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, float, float, float]] = [
@@ -145,6 +151,10 @@ class FreeWakeSettings:
             raise FreeWakeSettingsError(
                 f"FreeWakeSettings.load_step_deg = {self.load_step_deg!r} must divide wake_step_deg = "
                 f"{self.wake_step_deg!r}"
+            )
+        if self.inboard_far_wake is not None and not isinstance(self.inboard_far_wake, bool):
+            raise FreeWakeSettingsError(
+                f"FreeWakeSettings.inboard_far_wake = {self.inboard_far_wake!r} must be true, false or unset (auto)"
             )
         if self.min_revolutions > self.max_revolutions:
             raise FreeWakeSettingsError(
@@ -183,6 +193,7 @@ class FreeWakeSettings:
             chord_points=int(self.chord_points),
             tip_rollup=bool(self.tip_rollup),
             dual_vortex=bool(self.dual_vortex),
+            inboard_far_wake=None if self.inboard_far_wake is None else bool(self.inboard_far_wake),
         )
 
 

@@ -20,7 +20,7 @@ from offline_db_builder.loads.wake.biot_savart import (
     squire_core_radius,
     vatistas_swirl_velocity,
 )
-from offline_db_builder.loads.wake.solver import run_free_wake
+from offline_db_builder.loads.wake.solver import ROLLED_UP_WAKE_MIN_MU, inboard_far_wake_active, run_free_wake
 from offline_db_builder.loads.wake.unsteady import (
     A1,
     A2,
@@ -154,6 +154,37 @@ def test_axial_climb_inflow_is_momentum_theory_with_induced_power_factor() -> No
     v_mom = -2.5 + math.sqrt(2.5**2 + thrust / (2 * 1.2055 * math.pi * 4.0))
     kappa = lam * 109.12 * 2.0 / v_mom
     assert 0.95 < kappa < 1.4
+
+
+def test_inboard_far_wake_auto_follows_the_advance_ratio() -> None:
+    # auto (None): inboard far wake under a hovering or climbing rotor, rolled-up tip-vortex-only wake in
+    # edgewise flight from μ = 0.1 (Johnson's rolled-up wake; the OpenCOPTER HART II case)
+    climb, st = _climb_model(5.0)
+    ss = st.solver_settings()
+    assert ss.inboard_far_wake is None and inboard_far_wake_active(ss, climb)
+    omega_r = climb.omega_rad_s * climb.radius_m
+    for mu, expected in ((0.05, True), (ROLLED_UP_WAKE_MIN_MU, False), (0.15, False)):
+        edgewise = replace(climb, freestream_hub_m_s=np.array([mu * omega_r, 0.0, 1.0]))
+        assert inboard_far_wake_active(ss, edgewise) is expected
+    assert inboard_far_wake_active(replace(st, inboard_far_wake=False).solver_settings(), climb) is False
+    assert inboard_far_wake_active(replace(st, inboard_far_wake=True).solver_settings(), edgewise) is True
+    with pytest.raises(FreeWakeSettingsError, match="inboard_far_wake"):
+        FreeWakeSettings.from_mapping({"inboard_far_wake": "yes"})
+
+
+def test_rolled_up_wake_has_no_inboard_filaments_and_keeps_the_trim() -> None:
+    # Without the inboard far wake only the tip vortices (and the near-wake sheet) remain; the loose trim still
+    # reaches the thrust target, and the induced inflow rises (no inboard sheet of opposite sign): κ > 1.
+    model, st = _climb_model(5.0)
+    res = run_free_wake(model, replace(st, inboard_far_wake=False, max_revolutions=14, min_revolutions=14)
+                        .solver_settings(), record_markers=True)
+    wake = res.final_wake[0]
+    assert wake.g_root.size == 0 and wake.root.size == 0
+    assert res.thrust_n == pytest.approx(3200.0, rel=0.03)
+    w = res.r_m * res.dr_m
+    lam = float((res.induced_inflow_ratio * w).sum(axis=1).mean() / w.sum())
+    v_mom = -2.5 + math.sqrt(2.5**2 + res.thrust_n / (2 * 1.2055 * math.pi * 4.0))
+    assert lam * 109.12 * 2.0 / v_mom > 1.0
 
 
 def test_settings_validation() -> None:

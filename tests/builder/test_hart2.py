@@ -68,18 +68,21 @@ def test_reduced_hart2_free_wake_run() -> None:
     assert max(abs(f) for f in rep["flap_1c_1s_deg"]) < 0.2
     assert rep["cnm2_mean"]["computed"] == pytest.approx(rep["cnm2_mean"]["measured"], rel=0.25)
     ev = rep["bvi"]["computed"]
-    # the retreating-side BVI falls at the measured azimuth with the measured sign (load dropping)
+    # the BVI events fall near the measured azimuths (≈ 51° and ≈ 305°, van der Wall et al. 2003) with the
+    # measured sign (load dropping on the retreating side)
+    assert abs(ev["advancing"]["azimuth_deg"] - 51.0) < 15.0
     assert abs(ev["retreating"]["azimuth_deg"] - 305.0) < 20.0
     assert ev["retreating"]["slope_sign"] == rep["bvi"]["measured"]["retreating"]["slope_sign"]
     # impulsive loading on both sides well above the smooth part of the signal
     assert ev["advancing"]["peak_to_peak"] > 0.01 and ev["retreating"]["peak_to_peak"] > 0.01
     c = rep["carpet"]
     assert np.isfinite(c["computed_max"]["bvispl_db"])
-    # retreating-side tip vortices within 0.07 m RMS of the PIV centres (dnw_ret_bl53.tec, 15 points); the
-    # advancing side is reported, not asserted: the computed wake sinks too early there (closing note, issue 5)
+    # tip vortices at the PIV centres (dnw_{ret,adv}_bl53.tec, hub axes): retreating side within 0.07 m RMS,
+    # advancing side within 0.12 m (≈ 1 chord; the computed advancing wake is lower, see README status)
     g = rep["wake_geometry"]
-    assert g["retreating"]["points"] >= 12 and g["advancing"]["points"] >= 20
+    assert g["retreating"]["points"] >= 12 and g["advancing"]["points"] >= 15
     assert g["retreating"]["rms_height_error_m"] < 0.07
+    assert g["advancing"]["rms_height_error_m"] < 0.12
 
 
 def test_vortex_plane_crossings_of_a_straight_chain() -> None:

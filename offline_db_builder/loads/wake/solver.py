@@ -20,8 +20,11 @@ Model (Leishman, *Principles of Helicopter Aerodynamics*, 2nd ed. 2006, ch. 10; 
   inboard filaments (the root vortex and lumped inboard-sheet trailers, each carrying the summed trailed
   strength of a group of panel edges, released at the group's middle edge) that take over from the near-wake
   sheet at the end of the near wake, so that the induced velocity keeps following the local circulation (a
-  single root vortex of −Γ_max would give every inboard section the downwash of Γ_max). Tip-vortex cores after
-  ``biot_savart.squire_core_radius``.
+  single root vortex of −Γ_max would give every inboard section the downwash of Γ_max). With
+  ``inboard_far_wake`` off the inboard trailers end with the near-wake sheet and the far wake is the tip
+  vortex alone: the rolled-up wake of Johnson (CAMRAD) and Bagai & Leishman, also the wake of the OpenCOPTER
+  HART II case (tip vortices and a shed near wake). Auto (None, default): inboard far wake for μ < 0.1 only
+  (``inboard_far_wake_active``). Tip-vortex cores after ``biot_savart.squire_core_radius``.
 * Time marching: wake markers are convected with the local velocity (free stream + induced velocity of all
   blades and the whole wake, Biot–Savart, numba) at the wake step Δψ_w; the blade loads are solved at n_sub
   sub-steps of every wake step (load step Δψ_w / n_sub, ≤ 1° for BVI) with the markers advanced linearly and
@@ -49,7 +52,15 @@ from offline_db_builder.loads.elastic import BladeStructure, ModalBlade, newmark
 from offline_db_builder.loads.wake.biot_savart import induced_velocity_segments, squire_core_radius
 from offline_db_builder.loads.wake.unsteady import IndicialState, leishman_beddoes_attached_step
 
-__all__ = ["FreeWakeResult", "RotorModel", "SolverSettings", "WakeSolverError", "run_free_wake"]
+__all__ = [
+    "ROLLED_UP_WAKE_MIN_MU",
+    "FreeWakeResult",
+    "RotorModel",
+    "SolverSettings",
+    "WakeSolverError",
+    "inboard_far_wake_active",
+    "run_free_wake",
+]
 
 Array = npt.NDArray[np.float64]
 
@@ -129,6 +140,7 @@ class SolverSettings:
     trim_tolerance_rad: float = 2.0e-4
     tip_rollup: bool = True
     dual_vortex: bool = True
+    inboard_far_wake: bool | None = None
 
 
 @dataclass
@@ -159,6 +171,26 @@ class FreeWakeResult:
     tip_marker_history: Array | None = None  # (steps_per_rev, nb, n_far + 1, 3), frame k at ψ = (k + 1) Δψ_w
     controls_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
     thrust_n: float = 0.0
+
+
+#: Advance ratio from which ``inboard_far_wake = None`` (auto) uses the rolled-up, tip-vortex-only far wake.
+ROLLED_UP_WAKE_MIN_MU = 0.1
+
+
+def inboard_far_wake_active(settings: SolverSettings, model: RotorModel) -> bool:
+    """Whether the inboard trailers continue into the far wake: the explicit setting, or (``None``, auto) in
+    hover, climb and low speed only, μ = |V_inplane| / ΩR < ``ROLLED_UP_WAKE_MIN_MU``.
+
+    In edgewise flight the inboard sheet is swept aft within a revolution and the far wake is the rolled-up
+    tip vortex (Johnson, CAMRAD rolled-up wake; the OpenCOPTER HART II case); lumped into a few filaments it
+    moves the HART II advancing-side loading and BVI away from the measurements. Under a hovering or
+    climbing rotor it stays below the disk and sets the inboard inflow (induced-power factor).
+    """
+    if settings.inboard_far_wake is not None:
+        return bool(settings.inboard_far_wake)
+    v = np.asarray(model.freestream_hub_m_s, dtype=float)
+    mu = float(np.hypot(v[0], v[1])) / (model.omega_rad_s * model.radius_m)
+    return mu < ROLLED_UP_WAKE_MIN_MU
 
 
 def _segments_from_chains(chains: Array, gamma: Array, core: Array) -> tuple[Array, Array, Array, Array]:
@@ -252,6 +284,9 @@ def run_free_wake(
     group_matrix = np.zeros((n_edge, n_inb))
     for k in range(n_inb):
         group_matrix[bounds[k] : bounds[k + 1], k] = 1.0
+    # without the inboard far wake the inboard trailers end with the near-wake sheet (tip vortex only beyond it)
+    n_root = n_inb if inboard_far_wake_active(st, model) else 0
+    inb_edge, group_matrix = inb_edge[:n_root], group_matrix[:, :n_root]
 
     def _trailed(g: Array, peak: Array) -> Array:
         """Trailed strengths Γ_{j−1} − Γ_j at the near-wake edges (all edges, or inboard of the peak)."""
@@ -315,7 +350,7 @@ def run_free_wake(
     for _ in range(50):
         vi = vh2 / math.sqrt(vt**2 + (v_inf[2] - vi) ** 2)
     gamma0 = 2.0 * thrust_guess / (rho * nb * om * (big_r**2 - model.root_cutout_m**2))
-    wake = _Wake(nb, n_far, n_near, n_edge, n_inb)
+    wake = _Wake(nb, n_far, n_near, n_edge, n_root)
     drift = v_inf - np.array([0.0, 0.0, vi])
     for a in range(n_far + 1):
         psi_a = -a * dpsi_w
@@ -330,7 +365,8 @@ def run_free_wake(
         wake.g_tip[:, :n_near] = 0.0
     # which near-wake trailers roll up into the tip vortex (outboard of the circulation peak when trailed)
     near_out = np.zeros((nb, n_edge, n_near), dtype=bool)
-    wake.g_root[:, 0, n_near:] = -gamma0
+    if n_root:
+        wake.g_root[:, 0, n_near:] = -gamma0
 
     gamma = np.full((nb, n_r), gamma0)
     geo = blade_geometry(0.0)
@@ -357,13 +393,13 @@ def run_free_wake(
     own_age = max(n_near, int(round(st.own_wake_deg / st.wake_step_deg)))
     seg_blade = np.concatenate([
         np.repeat(np.arange(nb), n_far),
-        np.repeat(np.arange(nb), n_inb * n_far),
+        np.repeat(np.arange(nb), n_root * n_far),
         np.repeat(np.arange(nb), n_edge * n_near),
         np.repeat(np.arange(nb), n_far),
     ])
     seg_age = np.concatenate([
         np.tile(np.arange(n_far), nb),
-        np.tile(np.arange(n_far), nb * n_inb),
+        np.tile(np.arange(n_far), nb * n_root),
         np.tile(np.arange(n_near), nb * n_edge),
         np.tile(np.arange(n_far), nb),
     ])
@@ -424,7 +460,7 @@ def run_free_wake(
                 tau = sub * dt
                 psi_now = psi_glob + sub * dpsi
                 p_adv = pts + tau * v_use
-                adv = _Wake(nb, n_far, n_near, n_edge, n_inb)
+                adv = _Wake(nb, n_far, n_near, n_edge, n_root)
                 adv.set_points(p_adv)
                 geo = blade_geometry(psi_now)
                 edges, mids, e_t, e_n, z_mid, slope, zdot = geo
@@ -470,9 +506,11 @@ def run_free_wake(
                     gmax_idx = np.argmax(np.abs(g_it), axis=1)
                     gmax = g_it[np.arange(nb), gmax_idx]
                     trailed = _trailed(g_it, gmax_idx)
-                    head_g = np.concatenate([0.0 * gmax if rollup else gmax, np.zeros(nb * n_inb), trailed.reshape(-1)])
+                    head_g = np.concatenate(
+                        [0.0 * gmax if rollup else gmax, np.zeros(nb * n_root), trailed.reshape(-1)]
+                    )
                     head_c = np.concatenate(
-                        [np.full(nb, tip_core0), np.full(nb * n_inb, root_core), np.tile(edge_core, nb)]
+                        [np.full(nb, tip_core0), np.full(nb * n_root, root_core), np.tile(edge_core, nb)]
                     )
                     v_new = induced_velocity_segments(
                         mid_flat,
@@ -550,7 +588,7 @@ def run_free_wake(
                 rec["lam_i"][i_rec] = -np.einsum("rk,rk->r", v_ind[0], e_n[0]) / (om * big_r)
             # --- end of wake step: shift ages, attach new markers at the blade ---
             p_new = pts + dt_w * v_use
-            adv = _Wake(nb, n_far, n_near, n_edge, n_inb)
+            adv = _Wake(nb, n_far, n_near, n_edge, n_root)
             adv.set_points(p_new)
             edges = geo[0]
             gmax_idx = np.argmax(np.abs(gamma), axis=1)
@@ -562,7 +600,7 @@ def run_free_wake(
             wake.near = np.concatenate([edges[:, :n_edge][:, :, None], adv.near[:, :, :-1]], axis=2)
             g_old = wake.g_near[:, :, n_near - 1]
             out_old = near_out[:, :, n_near - 1]
-            new_root = np.concatenate([np.zeros((nb, n_inb, 1)), wake.g_root[:, :, :-1]], axis=2)
+            new_root = np.concatenate([np.zeros((nb, n_root, 1)), wake.g_root[:, :, :-1]], axis=2)
             new_root[:, :, n_near] = np.where(out_old, 0.0, g_old) @ group_matrix
             wake.g_root = new_root
             if rollup:
@@ -595,7 +633,7 @@ def run_free_wake(
             out_new = np.arange(n_edge)[None, :] > gmax_idx[:, None]
             near_out = np.concatenate([out_new[:, :, None], near_out[:, :, :-1]], axis=2)
             # velocity history must follow the shift of marker indices
-            v_sh = _Wake(nb, n_far, n_near, n_edge, n_inb)
+            v_sh = _Wake(nb, n_far, n_near, n_edge, n_root)
             v_sh.set_points(v_m)
             v_sh.tip = np.concatenate([v_sh.tip[:, :1], v_sh.tip[:, :-1]], axis=1)
             v_sh.root = np.concatenate([v_sh.root[:, :, :1], v_sh.root[:, :, :-1]], axis=2)
