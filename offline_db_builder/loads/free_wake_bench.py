@@ -2,7 +2,7 @@
 asserted).
 
 - ``free_wake_rev_s``: wall time of one revolution of the time-marching wake (BO105-like rotor, μ = 0.15, 6°
-  descent, default FreeWakeSettings: 5° markers, 0.5° load step, 3 revolutions of wake), median of the
+  descent, default FreeWakeSettings: 5° markers, 0.5° load step, 4.5 revolutions of wake), median of the
   revolutions
   after the first (numba compilation excluded);
 - ``free_wake_rev_s_by_wake_revolutions``: the same for wake lengths of 1, 2 and 4 revolutions (cost growth

@@ -72,12 +72,12 @@ REDUCED = FreeWakeSettings(
     max_revolutions=8,
     tolerance=0.02,
 )
-#: Reported version: 5° wake markers, 0.5° load step, 3 revolutions of wake.
+#: Reported version: 5° wake markers, 0.5° load step, 4.5 revolutions of wake (the FreeWakeSettings defaults).
 FULL = FreeWakeSettings(
     wake_step_deg=5.0,
     load_step_deg=0.5,
     n_r=24,
-    wake_revolutions=3.0,
+    wake_revolutions=4.5,
     min_revolutions=6,
     max_revolutions=14,
     tolerance=0.01,
