@@ -180,9 +180,13 @@ def test_starts_with_no_data_then_updates_and_recovers_after_staleness(service_e
     assert service.status()["input_fresh"] is True
     # silence longer than stale_after_s: "no data" with the last source time, never the old value as fresh
     assert wait_for(lambda: service.status()["updates"]["stale_events"] == 1, 2.0)
+    # until the watchdog's Pipeline.no_data result is stored, indicator()'s safety net already reports "no_data"
+    # (flag stale_input); then the computed no-data indicator replaces it
     assert wait_for(lambda: service.indicator()["state"] == "no_data", 2.0)
     assert service.indicator()["alert"]["level"] == "no_data"
-    assert "stale_input" not in service.indicator().get("flags", [])  # computed by Pipeline.no_data
+    assert wait_for(lambda: len(pipe.no_data_calls) >= 2, 2.0)
+    assert wait_for(lambda: "stale_input" not in service.indicator().get("flags", []), 2.0)
+    assert service.indicator()["state"] == "no_data"
     assert service.status()["healthy"] is False
     service.offer(make_state(2.0))
     assert wait_for(lambda: service.indicator()["state"] == "ok")
