@@ -139,6 +139,13 @@ class FreeWakeSettings:
         (87.0 dB), which brings the γ = −6° rise over level flight from 6.7 to 8.1 dB, but it makes that
         descent case less step-converged (+2.7 instead of +1.7 dB at half the azimuth step, +1.0 instead of
         +0.6 dB at twice the wake age; README, status); False gives the open junction of the earlier versions.
+    tip_segment_deg : float
+        Curved tip-vortex elements: the largest wake age one straight Biot–Savart segment of the rolled-up tip
+        vortices spans. Every marker interval is split into ⌈wake_step_deg / tip_segment_deg⌉ pieces on a
+        cubic spline through the markers (``loads.wake.solver.spline_refined_chain_segments``), for the marker
+        convection and the blade loads, so that the self-induction of the curved vortices and their passage
+        over the blades follow the filament rather than the marker spacing. 0 (default): the chords between
+        markers. [deg]
     """
 
     wake_step_deg: float = 5.0
@@ -165,6 +172,7 @@ class FreeWakeSettings:
     convection_scheme: str = "auto"
     inboard_far_wake: bool | None = None
     rollup_connectors: bool = True
+    tip_segment_deg: float = 0.0
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, float, float, float]] = [
@@ -184,6 +192,7 @@ class FreeWakeSettings:
             ("torsion_frequency_per_rev", self.torsion_frequency_per_rev, 1.05, 20.0),
             ("n_inboard", self.n_inboard, 1, 20),
             ("chord_points", self.chord_points, 1, 12),
+            ("tip_segment_deg", self.tip_segment_deg, 0.0, 15.0),
         ]
         for name, value, lo, hi in checks:
             if not (lo <= value <= hi) or not math.isfinite(value):
@@ -257,6 +266,7 @@ class FreeWakeSettings:
             dual_vortex=bool(self.dual_vortex),
             dual_vortex_rule=str(self.dual_vortex_rule),
             rollup_connectors=bool(self.rollup_connectors),
+            tip_segment_deg=float(self.tip_segment_deg),
             convection_scheme=str(self.convection_scheme),
             inboard_far_wake=None if self.inboard_far_wake is None else bool(self.inboard_far_wake),
         )

@@ -27,6 +27,7 @@ from offline_db_builder.loads.wake.solver import (
     inboard_far_wake_active,
     rollup_connector_segments,
     run_free_wake,
+    spline_refined_chain_segments,
     split_outboard_trailers,
 )
 from offline_db_builder.loads.wake.unsteady import (
@@ -412,6 +413,33 @@ def test_rollup_connectors_continue_the_outboard_trailers_into_the_tip_vortex() 
     stops = np.vstack([[1.0, 0.0, 0.0], cb[:1], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
     w = induced_velocity_segments(np.array([[0.5, 0.5, 0.0]]), starts, stops, np.full(4, gam), np.full(4, 1e-3))
     assert w[0, 2] == pytest.approx(2.0 * math.sqrt(2.0) * gam / math.pi, rel=1e-6)
+
+
+def test_curved_tip_vortex_elements_converge_to_the_arc_closed_form() -> None:
+    # Centre velocity of a circular arc vortex of radius R and angle Θ: Γ Θ / (4π R) (Biot–Savart, each
+    # element Γ dθ / (4π R)); of its chords of angle δ: Γ tan(δ/2) / (2π R) each (the straight-segment law,
+    # Leishman 2006 eq. 10.31, with both end angles δ/2), 0.58 % high for 15° chords. The spline pieces
+    # through the same 13 markers approach the arc as the inscribed polygon of 12 n chords would.
+    radius, gam = 2.0, 3.0
+    th = np.linspace(0.0, math.pi, 13)
+    chain = np.stack([radius * np.cos(th), radius * np.sin(th), 0.0 * th], axis=-1)[None]
+    arc = gam * math.pi / (4.0 * math.pi * radius)
+    errors = []
+    for n in (1, 2, 4):
+        a, b, g, rc = spline_refined_chain_segments(chain, np.full((1, 12), gam), np.full((1, 12), 1e-5), n)
+        assert a.shape == b.shape == (12 * n, 3) and g.shape == rc.shape == (12 * n,)
+        np.testing.assert_allclose(b[:-1], a[1:], atol=1e-12)  # a continuous chain through all markers
+        np.testing.assert_allclose(a[::n], chain[0, :-1], atol=1e-12)
+        w = induced_velocity_segments(np.zeros((1, 3)), a, b, g, rc)[0, 2]
+        polygon = 12 * n * gam * math.tan(math.radians(7.5 / n)) / (2.0 * math.pi * radius)
+        assert w == pytest.approx(polygon, rel=2e-4 if n > 1 else 1e-9)
+        errors.append(w / arc - 1.0)
+    assert errors[0] == pytest.approx(0.00575, rel=0.01)
+    assert errors[2] < errors[1] / 3.0 < errors[0] / 12.0
+    with pytest.raises(WakeSolverError, match="n_pieces"):
+        spline_refined_chain_segments(chain, np.ones((1, 12)), np.ones((1, 12)), 0)
+    with pytest.raises(FreeWakeSettingsError, match="tip_segment_deg"):
+        FreeWakeSettings(tip_segment_deg=-1.0)
 
 
 def test_second_vortex_rules_on_circulations_with_a_dip_and_with_a_negative_tip() -> None:

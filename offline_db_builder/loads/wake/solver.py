@@ -76,6 +76,7 @@ __all__ = [
     "pc2b_corrector",
     "rollup_connector_segments",
     "run_free_wake",
+    "spline_refined_chain_segments",
     "split_outboard_trailers",
 ]
 
@@ -169,6 +170,7 @@ class SolverSettings:
     inboard_far_wake: bool | None = None
     convection_scheme: str = "auto"
     rollup_connectors: bool = True
+    tip_segment_deg: float = 0.0
 
 
 @dataclass
@@ -202,6 +204,9 @@ class FreeWakeResult:
     thrust_n: float = 0.0
     averaged_revolutions: int = 1
     tip_zigzag_rms_m: float = 0.0  # ``filament_zigzag_rms`` of the final tip-vortex heights (rolled-up part)
+    # the single revolutions of the average, keyed like the fields above ("pitch", "z", "slope", "fn", "fc",
+    # "cnm2", "alpha", "lam_i"; (n_psi, n_r) each): their spread is the cycle-to-cycle variation of the loads
+    revolution_records: list[dict[str, Array]] = field(default_factory=list)
 
 
 #: Advance ratio from which ``inboard_far_wake = None`` (auto) uses the rolled-up, tip-vortex-only far wake.
@@ -247,6 +252,54 @@ def _segments_from_chains(chains: Array, gamma: Array, core: Array) -> tuple[Arr
     a = chains[..., :-1, :].reshape(-1, 3)
     b = chains[..., 1:, :].reshape(-1, 3)
     return a, b, gamma.reshape(-1), core.reshape(-1)
+
+
+def spline_refined_chain_segments(
+    chains: Array, gamma: Array, core: Array, n_pieces: int
+) -> tuple[Array, Array, Array, Array]:
+    """Straight segments along a cubic spline through the markers of vortex filaments (curved elements).
+
+    Each marker interval of a chain is split into ``n_pieces`` straight pieces whose end points lie on the
+    not-a-knot cubic spline through the markers (parameter: marker index), with the strength and core radius of
+    the interval. A filament of straight segments between markers has the induced velocity of a polygon: at
+    the centre of a circular arc of radius R split into intervals of angle δ it is Γ tan(δ/2) / (2π R) per
+    interval against Γ δ / (4π R) of the arc, and the self-induced velocity of a curved vortex depends on the
+    segment length over the core radius. Curved elements make both follow the filament rather than the
+    marker spacing (Bliss, Teske & Quackenbush, "A new methodology for free wake analysis using curved
+    vortex elements", NASA CR-3958, 1987; here a spline through the markers instead of their parabolic arcs).
+
+    Parameters
+    ----------
+    chains : ndarray (..., n_m, 3)
+        Marker positions along each filament (n_m ≥ 2). [m]
+    gamma, core : ndarray (..., n_m − 1)
+        Strength and core radius of every marker interval. [m²/s], [m]
+    n_pieces : int
+        Straight pieces per marker interval (1: the chords between markers).
+
+    Returns
+    -------
+    (A, B, Γ, rc)
+        Flat segment arrays of length prod(...) (n_m − 1) n_pieces, ordered filament, interval, piece.
+    """
+    from scipy.interpolate import CubicSpline
+
+    p = np.asarray(chains, dtype=float)
+    n_m = p.shape[-2]
+    n = int(n_pieces)
+    if n < 1:
+        raise WakeSolverError(f"n_pieces = {n_pieces!r} must be ≥ 1")
+    g = np.repeat(np.asarray(gamma, dtype=float)[..., None], n, axis=-1).reshape(-1)
+    rc = np.repeat(np.asarray(core, dtype=float)[..., None], n, axis=-1).reshape(-1)
+    if n == 1 or n_m < 3:
+        a0, b0 = p[..., :-1, :], p[..., 1:, :]
+        t = np.linspace(0.0, 1.0, n + 1)[:, None]
+        q = a0[..., None, :] + t * (b0 - a0)[..., None, :]  # (..., n_m-1, n+1, 3)
+    else:
+        t = np.arange(n_m - 1)[:, None] + np.arange(n + 1)[None, :] / n
+        q = CubicSpline(np.arange(n_m, dtype=float), p, axis=-2)(t.reshape(-1))
+        q = q.reshape(*p.shape[:-2], n_m - 1, n + 1, 3)
+    return q[..., :-1, :].reshape(-1, 3), q[..., 1:, :].reshape(-1, 3), g, rc
 
 
 class _Wake:
@@ -631,18 +684,27 @@ def run_free_wake(
     # blade index and age index of every old-wake segment, in the order of the sub-step segment arrays
     own_age = max(n_near, int(round(st.own_wake_deg / st.wake_step_deg)))
     n_conn = 2 * nb * n_edge if (st.rollup_connectors and rollup) else 0
+    # curved tip-vortex elements: pieces per marker interval, from the first rolled-up marker on (the
+    # zero-strength tip chain of the near-wake ages is left out), the second vortex only when it exists
+    n_piece = 1
+    if st.tip_segment_deg > 0.0:
+        n_piece = max(1, math.ceil(st.wake_step_deg / st.tip_segment_deg - 1e-9))
+    curved = n_piece > 1
+    k_tip0 = n_near if (curved and rollup) else 0
+    tip_ages = np.repeat(np.arange(k_tip0, n_far), n_piece)
+    tip2_ages = tip_ages if (not curved or st.dual_vortex) else np.zeros(0, dtype=int)
     seg_blade = np.concatenate([
-        np.repeat(np.arange(nb), n_far),
+        np.repeat(np.arange(nb), tip_ages.size),
         np.repeat(np.arange(nb), n_root * n_far),
         np.repeat(np.arange(nb), n_edge * n_near),
-        np.repeat(np.arange(nb), n_far),
+        np.repeat(np.arange(nb), tip2_ages.size),
         np.tile(np.repeat(np.arange(nb), n_edge), 2)[:n_conn],
     ])
     seg_age = np.concatenate([
-        np.tile(np.arange(n_far), nb),
+        np.tile(tip_ages, nb),
         np.tile(np.arange(n_far), nb * n_root),
         np.tile(np.arange(n_near), nb * n_edge),
-        np.tile(np.arange(n_far), nb),
+        np.tile(tip2_ages, nb),
         np.full(n_conn, n_near - 1),
     ])
     own_young = [(seg_blade == b) & (seg_age < own_age) for b in range(nb)]
@@ -666,6 +728,14 @@ def run_free_wake(
 
     connectors = bool(st.rollup_connectors) and rollup
 
+    def tip_segments(chain: Array, g: Array, core: Array, second: bool) -> tuple[Array, Array, Array, Array]:
+        """Segments of the main (or second) tip vortices: chords between markers, or curved elements."""
+        if not curved:
+            return _segments_from_chains(chain, g, core)
+        if second and not st.dual_vortex:
+            return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+        return spline_refined_chain_segments(chain[:, k_tip0:], g[:, k_tip0:], core[:, k_tip0:], n_piece)
+
     def connector_segments(wk: _Wake, out_mask: Array) -> tuple[Array, Array, Array, Array]:
         if not connectors:
             return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
@@ -678,12 +748,12 @@ def run_free_wake(
         """Velocity of every marker of ``wk`` (free stream + all filaments and the bound vortices). [m/s]"""
         segs = [
             connector_segments(wk, near_out),
-            _segments_from_chains(wk.tip, wk.g_tip, far_cores(wk.g_tip)),
+            tip_segments(wk.tip, wk.g_tip, far_cores(wk.g_tip), False),
             _segments_from_chains(wk.root, wk.g_root, np.full_like(wk.g_root, root_core)),
             _segments_from_chains(
                 wk.near, wk.g_near, np.broadcast_to(edge_core[None, :, None], wk.g_near.shape).copy()
             ),
-            _segments_from_chains(wk.tip2, wk.g_tip2, far_cores(wk.g_tip2)),
+            tip_segments(wk.tip2, wk.g_tip2, far_cores(wk.g_tip2), True),
             (
                 blade_edges[:, :-1].reshape(-1, 3),
                 blade_edges[:, 1:].reshape(-1, 3),
@@ -740,10 +810,10 @@ def run_free_wake(
                 # wake segments excluding the head (blade → age-0 marker) and the bound vortex
                 adv.g_near = wake.g_near
                 segs_old = [
-                    _segments_from_chains(adv.tip, wake.g_tip, core_tip),
+                    tip_segments(adv.tip, wake.g_tip, core_tip, False),
                     _segments_from_chains(adv.root, wake.g_root, core_root),
                     _segments_from_chains(adv.near, wake.g_near, core_near),
-                    _segments_from_chains(adv.tip2, wake.g_tip2, core_tip2),
+                    tip_segments(adv.tip2, wake.g_tip2, core_tip2, True),
                     connector_segments(adv, near_out),
                 ]
                 oa = np.concatenate([s[0] for s in segs_old])
@@ -1015,5 +1085,6 @@ def run_free_wake(
         thrust_n=result_hist_t[-1] if result_hist_t else 0.0,
         averaged_revolutions=len(rec_revs),
         tip_zigzag_rms_m=filament_zigzag_rms(wake.tip[:, min(n_near, n_far - 2) :, 2]),
+        revolution_records=rec_revs,
     )
     return res
