@@ -42,6 +42,7 @@ __all__ = [
     "FreeWakeSettingsError",
     "band_limited_periodic",
     "free_wake_blade_loads",
+    "free_wake_model",
     "free_wake_solution",
     "rotor_model_from_tables",
     "to_blade_loads",
@@ -443,6 +444,27 @@ def free_wake_solution(
         ``loads.wake.miss_distance``).
     """
     fw = _settings(settings)
+    model = free_wake_model(vehicle, trim, fw)
+    result = run_free_wake(model, fw.solver_settings(), record_markers=record_markers)
+    m = vehicle.to_dict()["main_rotor"]
+    shaft = math.radians(float(m.get("shaft_tilt_forward_deg", 0.0)))
+    return to_blade_loads(result, model, m, shaft_tilt_forward_rad=shaft), result
+
+
+def free_wake_model(
+    vehicle: Any, trim: Any, settings: FreeWakeSettings | Mapping[str, Any] | None = None
+) -> RotorModel:
+    """The solver's rotor model of a trimmed vehicle (operating point, blade tables, trim targets).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        ``offline_db_builder.vehicle.Vehicle`` (anything with ``to_dict()`` returning the TOML tables).
+    trim : TrimResult
+        Anything with ``as_dict()`` holding mu, ct, alpha_tpp_deg, density_kg_m3 and collective_deg.
+    settings : FreeWakeSettings, mapping or None
+    """
+    fw = _settings(settings)
     tables = vehicle.to_dict()
     m = tables["main_rotor"]
     t = trim.as_dict()
@@ -462,7 +484,7 @@ def free_wake_solution(
     else:
         twist = float(m.get("twist_deg", 0.0))
         collective = math.radians(float(t.get("collective_deg") or 8.0) - 0.75 * twist)
-    model = rotor_model_from_tables(
+    return rotor_model_from_tables(
         m,
         speed_m_s=mu * omega * radius,
         alpha_shaft_rad=alpha,
@@ -473,9 +495,6 @@ def free_wake_solution(
         settings=fw,
         structure=tables.get("structure"),
     )
-    result = run_free_wake(model, fw.solver_settings(), record_markers=record_markers)
-    shaft = math.radians(float(m.get("shaft_tilt_forward_deg", 0.0)))
-    return to_blade_loads(result, model, m, shaft_tilt_forward_rad=shaft), result
 
 
 def free_wake_blade_loads(

@@ -234,6 +234,30 @@ def compare_runs(
 #: A case runs one set of settings and returns (load record, BVI metrics [dB]).
 CaseRunner = Callable[[FreeWakeSettings], tuple[dict[str, Any], dict[str, float]]]
 
+#: Revolutions per block of the cycle-to-cycle spread (``bvi_blocks_db``).
+BLOCK_REVOLUTIONS = 4
+
+
+def block_metrics(
+    result: FreeWakeResult, metrics: Callable[[FreeWakeResult], dict[str, float]], block: int = BLOCK_REVOLUTIONS
+) -> dict[str, Any]:
+    """The BVI metrics of consecutive ``block``-revolution averages of a run (cycle-to-cycle variation).
+
+    Returns
+    -------
+    dict
+        ``bvi_blocks_db`` {metric: [level of each block]} and ``bvi_block_spread_db`` {metric: max − min} when the
+        run averaged at least two blocks (``average_revolutions`` ≥ 2 ``block``), else an empty dict.
+    """
+    from offline_db_builder.loads.wake.solver import block_averaged_results
+
+    blocks = block_averaged_results(result, block)
+    if len(blocks) < 2:
+        return {}
+    levels = [metrics(b) for b in blocks]
+    per = {k: [float(lv[k]) for lv in levels] for k in levels[0]}
+    return {"bvi_blocks_db": per, "bvi_block_spread_db": {k: max(v) - min(v) for k, v in per.items()}}
+
 
 def _hart2_runner() -> CaseRunner:
     """HART II BL point; reads the measured carpet once (raises HartDataError without the data)."""
@@ -252,10 +276,13 @@ def _hart2_runner() -> CaseRunner:
     def run(settings: FreeWakeSettings) -> tuple[dict[str, Any], dict[str, float]]:
         model = hart2.hart2_model(settings, tables)
         result = run_free_wake(model, settings.solver_settings())
-        loads = to_blade_loads(result, model, tables["main_rotor"], shaft_tilt_forward_rad=shaft)
-        levels = hart2.bvispl_carpet(loads, points)
-        bvi = {"carpet_max_db": float(np.max(levels)), "carpet_energy_mean_db": energy_mean_db(levels)}
-        return load_record(result, model.radius_m), bvi
+
+        def metrics(res: FreeWakeResult) -> dict[str, float]:
+            loads = to_blade_loads(res, model, tables["main_rotor"], shaft_tilt_forward_rad=shaft)
+            levels = hart2.bvispl_carpet(loads, points)
+            return {"carpet_max_db": float(np.max(levels)), "carpet_energy_mean_db": energy_mean_db(levels)}
+
+        return {**load_record(result, model.radius_m), **block_metrics(result, metrics)}, metrics(result)
 
     return run
 
@@ -264,7 +291,7 @@ def _bo105_runner(mu: float = 0.15, gamma_deg: float = -6.0) -> CaseRunner:
     """BO105-like vehicle at (μ, γ), trimmed once; BVI-band level in the sector of ``bo105_gamma``."""
     from offline_db_builder.acoustics import observers
     from offline_db_builder.acoustics.hemisphere import AcousticSettings, compute_levels_at_points
-    from offline_db_builder.loads.free_wake import free_wake_solution
+    from offline_db_builder.loads.free_wake import free_wake_model, free_wake_solution, to_blade_loads
     from offline_db_builder.trim import trim_steady_flight
     from offline_db_builder.validation import bo105_gamma
     from offline_db_builder.vehicle import load_vehicle
@@ -279,8 +306,14 @@ def _bo105_runner(mu: float = 0.15, gamma_deg: float = -6.0) -> CaseRunner:
     def run(settings: FreeWakeSettings) -> tuple[dict[str, Any], dict[str, float]]:
         loads, result = free_wake_solution(vehicle, trim, settings)
         pts_hub = observers.body_to_hub(pts_body, loads.shaft_tilt_forward_rad)
-        lv = compute_levels_at_points(loads, pts_hub, settings=AcousticSettings(source_model="compact"))
-        return load_record(result, radius), {"bvi_band_db": bo105_gamma.bvi_band_level_db(lv.center_hz, lv.spl_db)}
+        model = free_wake_model(vehicle, trim, settings)
+
+        def metrics(res: FreeWakeResult) -> dict[str, float]:
+            blade = to_blade_loads(res, model, m, shaft_tilt_forward_rad=loads.shaft_tilt_forward_rad)
+            lv = compute_levels_at_points(blade, pts_hub, settings=AcousticSettings(source_model="compact"))
+            return {"bvi_band_db": bo105_gamma.bvi_band_level_db(lv.center_hz, lv.spl_db)}
+
+        return {**load_record(result, radius), **block_metrics(result, metrics)}, metrics(result)
 
     return run
 

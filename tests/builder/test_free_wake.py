@@ -21,8 +21,11 @@ from offline_db_builder.loads.wake.biot_savart import (
     vatistas_swirl_velocity,
 )
 from offline_db_builder.loads.wake.solver import (
+    RECORD_FIELDS,
     ROLLED_UP_WAKE_MIN_MU,
+    FreeWakeResult,
     WakeSolverError,
+    block_averaged_results,
     filament_zigzag_rms,
     inboard_far_wake_active,
     rollup_connector_segments,
@@ -440,6 +443,24 @@ def test_curved_tip_vortex_elements_converge_to_the_arc_closed_form() -> None:
         spline_refined_chain_segments(chain, np.ones((1, 12)), np.ones((1, 12)), 0)
     with pytest.raises(FreeWakeSettingsError, match="tip_segment_deg"):
         FreeWakeSettings(tip_segment_deg=-1.0)
+
+
+def test_block_averages_of_the_revolution_records() -> None:
+    # five revolutions whose loads are k + (ψ index) / 10: blocks of two average revolutions (0, 1) and (2, 3)
+    base = np.arange(6.0)[:, None] / 10.0 * np.ones((1, 3))
+    recs = [{key: base + k for key in RECORD_FIELDS} for k in range(5)]
+    zeros = np.zeros((6, 3))
+    res = FreeWakeResult(*(zeros for _ in range(3)), *(zeros for _ in range(8)), revolution_records=recs,
+                         converged=True)
+    blocks = block_averaged_results(res, 2)
+    assert len(blocks) == 2
+    for blk, mean in zip(blocks, (0.5, 2.5), strict=True):
+        for fld in RECORD_FIELDS.values():
+            np.testing.assert_allclose(getattr(blk, fld), base + mean)
+        assert blk.converged and blk.averaged_revolutions == 2
+    assert len(block_averaged_results(res, 5)) == 1 and block_averaged_results(res, 6) == []
+    with pytest.raises(WakeSolverError, match="block_revolutions"):
+        block_averaged_results(res, 0)
 
 
 def test_second_vortex_rules_on_circulations_with_a_dip_and_with_a_negative_tip() -> None:

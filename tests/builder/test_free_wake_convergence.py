@@ -52,6 +52,23 @@ def _run(thrust: float | None, hub: float | None, **bvi: float) -> dict[str, Any
     return {"thrust_change": thrust, "hub_moment_change": hub, "bvi": bvi}
 
 
+def test_block_metrics_give_the_cycle_to_cycle_spread() -> None:
+    from offline_db_builder.loads.wake.solver import RECORD_FIELDS, FreeWakeResult
+
+    zeros = np.zeros((4, 2))
+    # eight revolutions, normal force k: blocks of four average 1.5 and 5.5
+    recs = [{key: zeros + (k if key == "fn" else 0.0) for key in RECORD_FIELDS} for k in range(8)]
+    res = FreeWakeResult(*(zeros for _ in range(11)), revolution_records=recs)
+
+    def metric(r: FreeWakeResult) -> dict[str, float]:
+        return {"level_db": float(np.mean(r.normal_force_n_per_m))}
+
+    out = convergence.block_metrics(res, metric, block=4)
+    assert out["bvi_blocks_db"] == {"level_db": [1.5, 5.5]}
+    assert out["bvi_block_spread_db"] == {"level_db": 4.0}
+    assert convergence.block_metrics(res, metric, block=5) == {}  # one block: no spread
+
+
 def test_compare_runs_differences_and_flags() -> None:
     runs = {
         "base": _run(0.004, 0.009, peak=110.0, mean=100.0),

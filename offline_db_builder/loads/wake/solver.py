@@ -69,6 +69,8 @@ __all__ = [
     "RotorModel",
     "SolverSettings",
     "WakeSolverError",
+    "RECORD_FIELDS",
+    "block_averaged_results",
     "filament_zigzag_rms",
     "CONVECTION_SCHEMES",
     "convection_scheme_active",
@@ -207,6 +209,52 @@ class FreeWakeResult:
     # the single revolutions of the average, keyed like the fields above ("pitch", "z", "slope", "fn", "fc",
     # "cnm2", "alpha", "lam_i"; (n_psi, n_r) each): their spread is the cycle-to-cycle variation of the loads
     revolution_records: list[dict[str, Array]] = field(default_factory=list)
+
+
+#: FreeWakeResult field of each key of ``FreeWakeResult.revolution_records``.
+RECORD_FIELDS = {
+    "pitch": "pitch_rad",
+    "z": "z_m",
+    "slope": "slope_rad",
+    "fn": "normal_force_n_per_m",
+    "fc": "chordwise_force_n_per_m",
+    "cnm2": "cn_m2",
+    "alpha": "alpha_rad",
+    "lam_i": "induced_inflow_ratio",
+}
+
+
+def block_averaged_results(result: FreeWakeResult, block_revolutions: int) -> list[FreeWakeResult]:
+    """The rotor-synchronous averages of consecutive blocks of the averaged revolutions.
+
+    A time-marching wake need not repeat exactly from one revolution to the next (the BVI of a descent
+    changes from cycle to cycle while thrust and hub moments are periodic); the spread of a level over the
+    blocks shows how much of a difference between two runs that variation alone can make.
+
+    Parameters
+    ----------
+    result : FreeWakeResult
+        With ``revolution_records`` (the revolutions of its average, in order).
+    block_revolutions : int
+        Revolutions per block (≥ 1); a partial last block is dropped.
+
+    Returns
+    -------
+    list of FreeWakeResult
+        One per block, equal to ``result`` except for the recorded loads, which are the block's average.
+    """
+    import dataclasses
+
+    n = int(block_revolutions)
+    if n < 1:
+        raise WakeSolverError(f"block_revolutions = {block_revolutions!r} must be ≥ 1")
+    recs = result.revolution_records
+    out = []
+    for i in range(0, len(recs) - n + 1, n):
+        block = recs[i : i + n]
+        mean = {fld: np.mean([r[key] for r in block], axis=0) for key, fld in RECORD_FIELDS.items()}
+        out.append(dataclasses.replace(result, averaged_revolutions=n, **mean))
+    return out
 
 
 #: Advance ratio from which ``inboard_far_wake = None`` (auto) uses the rolled-up, tip-vortex-only far wake.
