@@ -25,6 +25,8 @@ the band level with the loads' harmonics above 12/rev kept only there.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import functools
 import json
 import math
 import sys
@@ -34,9 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from offline_db_builder.loads.free_wake import FreeWakeSettings, free_wake_solution
+from offline_db_builder.loads.free_wake import FreeWakeSettings, free_wake_model, free_wake_solution, to_blade_loads
 from offline_db_builder.loads.source_regions import SOURCE_REGIONS, loads_impulsive_only_in
 from offline_db_builder.loads.wake.miss_distance import advancing_miss_by_age, tip_vortex_crossings
+from offline_db_builder.loads.wake.solver import FreeWakeResult
+from offline_db_builder.validation.convergence import block_metrics
 
 __all__ = ["SECTOR_AZIMUTH_DEG", "SECTOR_ELEVATION_DEG", "bvi_band_level_db", "main", "run_gamma_sweep"]
 
@@ -54,6 +58,17 @@ def bvi_band_level_db(center_hz: np.ndarray, spl_db: np.ndarray) -> float:
     sel = (center_hz >= BAND_LO_HZ * 0.99) & (center_hz <= BAND_HI_HZ * 1.01)
     e = np.sum(10.0 ** (spl_db[:, sel] / 10.0), axis=1)
     return float(10.0 * np.log10(np.mean(e)))
+
+
+def _band_of_result(
+    result: FreeWakeResult, *, model: Any, rotor: Any, shaft_rad: float, points_hub: np.ndarray, acoustic: Any
+) -> dict[str, float]:
+    """BVI-band level of a solver record (for the block averages of ``convergence.block_metrics``). [dB]"""
+    from offline_db_builder.acoustics.hemisphere import compute_levels_at_points
+
+    blade = to_blade_loads(result, model, rotor, shaft_tilt_forward_rad=shaft_rad)
+    lv = compute_levels_at_points(blade, points_hub, settings=acoustic)
+    return {"bvi_band_db": bvi_band_level_db(lv.center_hz, lv.spl_db)}
 
 
 def run_gamma_sweep(
@@ -95,6 +110,11 @@ def run_gamma_sweep(
         for name, (psi_win, r_win) in SOURCE_REGIONS.items():
             lr = compute_levels_at_points(loads_impulsive_only_in(loads, psi_win, r_win), pts_hub, settings=acoustic)
             by_region[name] = bvi_band_level_db(lr.center_hz, lr.spl_db)
+        band = functools.partial(
+            _band_of_result, model=free_wake_model(vehicle, trim, settings), rotor=m,
+            shaft_rad=loads.shaft_tilt_forward_rad, points_hub=pts_hub, acoustic=acoustic,
+        )
+        spread = {k: v["bvi_band_db"] for k, v in block_metrics(res, band).items()}
         td = trim.as_dict()
         rows.append({
             "gamma_deg": float(g),
@@ -107,6 +127,8 @@ def run_gamma_sweep(
             "bvi_band_by_region_db": by_region,
             "converged": res.converged,
             "revolutions": res.revolutions,
+            "averaged_revolutions": res.averaged_revolutions,
+            **spread,
             "wall_time_s": time.perf_counter() - t0,
         })
         if log is not None:
@@ -128,8 +150,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--full", action="store_true")
     p.add_argument("--json", action="store_true")
     p.add_argument("--gammas", default="0,-3,-6,-9,-12", help="comma-separated flight-path angles [deg]")
+    p.add_argument("--average-revolutions", type=int, default=None, metavar="N",
+                   help="revolutions of the rotor-synchronous average of the loads (default: the settings')")
     args = p.parse_args(list(argv) if argv is not None else None)
     gammas = [float(x) for x in args.gammas.split(",") if x.strip()]
-    rep = run_gamma_sweep(gammas, FULL if args.full else REDUCED, log=lambda m: print(m, file=sys.stderr, flush=True))
+    settings = FULL if args.full else REDUCED
+    if args.average_revolutions is not None:
+        try:
+            settings = dataclasses.replace(settings, average_revolutions=args.average_revolutions)
+        except ValueError as exc:
+            p.error(str(exc))
+    rep = run_gamma_sweep(gammas, settings, log=lambda m: print(m, file=sys.stderr, flush=True))
     print(json.dumps(rep) if args.json else json.dumps(rep, indent=2))
     return 0

@@ -373,12 +373,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--full", action="store_true", help="start from the FULL settings of the case (slow)")
     p.add_argument("--json", action="store_true", help="print the report as one-line JSON")
     p.add_argument("--case", choices=CASES, default="hart2", help="HART II BL point or BO105 at μ 0.15, γ −6°")
+    p.add_argument(
+        "--average-revolutions", type=int, default=None, metavar="N",
+        help="revolutions of the rotor-synchronous average (≥ 8 adds the spread over 4-revolution blocks)",
+    )
     args = p.parse_args(list(argv) if argv is not None else None)
     if args.case == "hart2" and not hart2_dir().is_dir():
         print(f"HART II data not found in {hart2_dir()} (set PAI_VALIDATION_DIR)", file=sys.stderr)
         return 1
+    base = full_settings(args.case) if args.full else REDUCED[args.case]
     try:
-        rep = run_study(args.case, full_settings(args.case) if args.full else None)
+        if args.average_revolutions is not None:
+            base = dataclasses.replace(base, average_revolutions=args.average_revolutions)
+    except ValueError as exc:
+        p.error(str(exc))
+    try:
+        rep = run_study(args.case, base)
     except HartDataError as exc:
         print(str(exc), file=sys.stderr)
         return 1

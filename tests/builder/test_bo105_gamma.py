@@ -52,3 +52,18 @@ def test_coarse_sweep_descent_brings_the_older_vortices_up_to_the_disk() -> None
         assert b[1]["crossings"] > 5
     lift = bands[1][1]["median_miss_chords"] - bands[0][1]["median_miss_chords"]
     assert 0.5 < lift < 2.5
+
+
+def test_sweep_reports_the_spread_of_four_revolution_blocks_with_a_long_average() -> None:
+    # eight averaged revolutions: two blocks, their levels bracket the level of the whole average (the energy
+    # of the average of two signals is at most the mean energy of the two)
+    coarse = FreeWakeSettings(wake_step_deg=15.0, load_step_deg=3.0, n_r=10, wake_revolutions=1.0,
+                              min_revolutions=2, max_revolutions=5, tolerance=0.05, average_revolutions=8)
+    case = bo105_gamma.run_gamma_sweep([-6.0], coarse)["cases"][0]
+    assert case["averaged_revolutions"] == 8 and len(case["bvi_blocks_db"]) == 2
+    lo, hi = sorted(case["bvi_blocks_db"])
+    assert case["bvi_block_spread_db"] == pytest.approx(hi - lo)
+    mean_energy_db = 10.0 * math.log10(0.5 * (10.0 ** (lo / 10.0) + 10.0 ** (hi / 10.0)))
+    assert case["bvi_band_db"] <= mean_energy_db + 1e-9
+    with pytest.raises(SystemExit):
+        bo105_gamma.main(["--average-revolutions", "0"])
