@@ -45,7 +45,7 @@ import numpy.typing as npt
 from offline_db_builder.loads.free_wake import FreeWakeSettings, rotor_model_from_tables, to_blade_loads
 from offline_db_builder.loads.source_regions import SOURCE_REGIONS, loads_impulsive_only_in
 from offline_db_builder.loads.types import BladeLoads
-from offline_db_builder.loads.wake.solver import FreeWakeResult, RotorModel, run_free_wake
+from offline_db_builder.loads.wake.solver import FreeWakeResult, RotorModel, block_averaged_results, run_free_wake
 from offline_db_builder.validation.hart2_data import (
     CarpetMeasurement,
     HartDataError,
@@ -393,6 +393,12 @@ def bvi_azimuth_by_radius(
     }
 
 
+def _grid_maximum(levels: Array, carpet: CarpetMeasurement) -> tuple[float, float, float]:
+    """(x, y, level) of the largest entry of a (n_y, n_x) carpet on the measured grid. [m, m, dB]"""
+    i, j = np.unravel_index(int(np.argmax(levels)), levels.shape)
+    return float(carpet.x_m[j]), float(carpet.y_m[i]), float(levels[i, j])
+
+
 def run_hart2(
     settings: FreeWakeSettings = REDUCED,
     *,
@@ -472,8 +478,7 @@ def run_hart2(
         t1 = time.perf_counter()
         computed = bvispl_carpet(loads, pts).reshape(carpet_meas.y_m.size, carpet_meas.x_m.size)
         xm, ym, lm = carpet_meas.maximum()
-        i, j = np.unravel_index(int(np.argmax(computed)), computed.shape)
-        xc, yc, lc = float(carpet_meas.x_m[j]), float(carpet_meas.y_m[i]), float(computed[i, j])
+        xc, yc, lc = _grid_maximum(computed, carpet_meas)
         report["carpet"] = {
             "acoustics_wall_time_s": time.perf_counter() - t1,
             "measured_max": {"x_m": xm, "y_m": ym, "bvispl_db": lm},
@@ -487,6 +492,19 @@ def run_hart2(
                 for name, (psi_win, r_win) in SOURCE_REGIONS.items()
             },
         }
+        # cycle-to-cycle variation: the carpet of consecutive 4-revolution averages (with ≥ 8 averaged)
+        blocks = block_averaged_results(result, 4)
+        if len(blocks) >= 2:
+            rows = []
+            for blk in blocks:
+                blk_loads = to_blade_loads(
+                    blk, model, tables["main_rotor"],
+                    shaft_tilt_forward_rad=math.radians(float(tables["main_rotor"]["shaft_tilt_forward_deg"])),
+                )
+                lv = bvispl_carpet(blk_loads, pts).reshape(computed.shape)
+                xb, yb, lb = _grid_maximum(lv, carpet_meas)
+                rows.append({"x_m": xb, "y_m": yb, "bvispl_db": lb, "max_distance_m": math.hypot(xb - xm, yb - ym)})
+            report["carpet"]["blocks_of_4_revolutions"] = rows
     if figures is not None:
         report["figures"] = _figures(figures, psi, cn, psi_m, cn_m, carpet_meas, computed, tag, wake_panels)
     return report
@@ -510,13 +528,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=HART2_TOML,
         help="HART II rotor file (default: the packaged vehicles/hart2.toml; a copy for sensitivity studies)",
     )
+    p.add_argument(
+        "--average-revolutions", type=int, default=None, metavar="N",
+        help="revolutions of the rotor-synchronous average (≥ 8 adds the carpet maxima of 4-revolution blocks)",
+    )
     args = p.parse_args(list(argv) if argv is not None else None)
+    settings = FULL if args.full else REDUCED
+    if args.average_revolutions is not None:
+        try:
+            settings = replace(settings, average_revolutions=args.average_revolutions)
+        except ValueError as exc:
+            p.error(str(exc))
     if not hart2_dir().is_dir():
         print(f"HART II data not found in {hart2_dir()} (set PAI_VALIDATION_DIR)", file=sys.stderr)
         return 1
     try:
         rep = run_hart2(
-            FULL if args.full else REDUCED,
+            settings,
             carpet=not args.no_carpet,
             figures=args.figures,
             tag="full" if args.full else "reduced",

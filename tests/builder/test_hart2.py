@@ -128,6 +128,25 @@ def test_reduced_hart2_free_wake_run() -> None:
 
 
 @needs_data
+def test_hart2_carpet_maxima_of_four_revolution_blocks(capsys: pytest.CaptureFixture[str]) -> None:
+    # with 8 averaged revolutions the report adds the carpet maximum of each 4-revolution block; the maximum of
+    # the average cannot exceed the larger block maximum (|(p1 + p2)/2|² ≤ (|p1|² + |p2|²)/2 per harmonic)
+    from dataclasses import replace
+
+    coarse = replace(hart2.REDUCED, wake_step_deg=15.0, load_step_deg=3.0, n_r=10, wake_revolutions=1.0,
+                     min_revolutions=3, max_revolutions=6, average_revolutions=8)
+    c = hart2.run_hart2(coarse, carpet=True)["carpet"]
+    blocks = c["blocks_of_4_revolutions"]
+    assert len(blocks) == 2
+    for b in blocks:
+        assert set(b) == {"x_m", "y_m", "bvispl_db", "max_distance_m"} and math.isfinite(b["bvispl_db"])
+    assert c["computed_max"]["bvispl_db"] <= max(b["bvispl_db"] for b in blocks) + 1e-9
+    with pytest.raises(SystemExit):
+        hart2.main(["--average-revolutions", "0"])
+    assert "average_revolutions" in capsys.readouterr().err
+
+
+@needs_data
 def test_validate_hart2_cli_reports_a_bad_rotor_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # one clear error and exit code 2, before any solver work
     bad = tmp_path / "rotor.toml"
