@@ -1,6 +1,6 @@
 """BVI-band sweep over the flight-path angle for the BO105-like vehicle (issue 5, second must-show item).
 
-``pai-build validate bo105_gamma [--full] [--json] [--gammas -12,-9,-6,-3,0]``
+``pai-build validate bo105_gamma [--full] [--json] [--gammas -12,-9,-6,-3,0] [--average-revolutions N]``
 
 At μ = 0.15 the vehicle is trimmed in steady flight for each γ (``trim.trim_steady_flight``), the free-wake
 loads
@@ -20,6 +20,10 @@ count, median miss distance h/c (vortex above the blade > 0) and the count withi
 ``loads.source_regions.SOURCE_REGIONS`` (advancing_inboard ψ 20–70°, r < 0.8 R; advancing_mid ψ 20–70°,
 0.8–0.9 R; advancing_tip ψ 20–120°, r ≥ 0.9 R; lateral ψ 70–120°, r < 0.9 R; front_and_retreating, the rest)
 the band level with the loads' harmonics above 12/rev kept only there.
+
+With 8 or more averaged revolutions each case also reports ``bvi_blocks_db`` (the band of consecutive
+4-revolution averages) and ``bvi_block_spread_db`` (their range): the cycle-to-cycle variation of the wake,
+against which differences between cases and runs have to be read.
 """
 
 from __future__ import annotations
@@ -50,7 +54,11 @@ BAND_LO_HZ, BAND_HI_HZ = 200.0, 1000.0
 
 REDUCED = FreeWakeSettings(wake_step_deg=10.0, load_step_deg=1.0, n_r=16, wake_revolutions=1.5,
                            min_revolutions=4, max_revolutions=10, tolerance=0.02)
-FULL = FreeWakeSettings()
+#: The reported version: the default free wake with a 24-revolution rotor-synchronous average. At γ = −6° the
+#: wake does not repeat from one revolution to the next (4-revolution averages of one run span 81.7–88.3 dB,
+#: 19 Dec 2026) while level flight and γ = −9° converge in the average; 24 revolutions bring the −6° level
+#: within about ±0.5 dB of its running mean.
+FULL = FreeWakeSettings(average_revolutions=24)
 
 
 def bvi_band_level_db(center_hz: np.ndarray, spl_db: np.ndarray) -> float:

@@ -1,6 +1,6 @@
 """Numerical convergence of the free-wake loads and of the BVI noise (issue 5, must-show item "Convergence").
 
-``pai-build validate convergence [--full] [--json] [--case hart2|bo105]``
+``pai-build validate convergence [--full] [--json] [--case hart2|bo105] [--average-revolutions N]``
 
 Criteria: thrust and hub moments change by less than 1 % between the last two revolutions, and the BVI-band
 levels change by less than 1 dB when the azimuth step is halved and when the wake age is doubled. Three runs
@@ -20,7 +20,11 @@ two revolutions (``FreeWakeResult.thrust_history_n``), the hub-moment change rel
 * ``bo105``: the BO105-like vehicle trimmed at μ = 0.15, γ = −6°, the 200 Hz–1 kHz band level energy-averaged
   over the sector of ``validation.bo105_gamma``.
 
-The BVI metrics of runs 2 and 3 are differenced against run 1 in dB. The pass/fail flags are reported only:
+With 8 or more averaged revolutions each run also gives ``bvi_blocks_db`` and ``bvi_block_spread_db``, the BVI
+metrics of consecutive 4-revolution averages and their range (``block_metrics``): a wake that does not repeat
+from one revolution to the next (the BO105 at γ = −6°) changes its averaged BVI level by more than the 1 dB
+criterion with the number of revolutions averaged alone. The BVI metrics of runs 2 and 3 are differenced
+against run 1 in dB. The pass/fail flags are reported only:
 the command exits 0 either way, and 1 only when the HART II data are missing (``--case hart2``).
 
 The reduced settings (default) are coarse (10° wake markers, 2° load step, 12 panels, one revolution of wake):
