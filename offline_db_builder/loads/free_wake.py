@@ -79,7 +79,10 @@ class FreeWakeSettings:
         rotor-synchronous average of measured blade-pressure and microphone data). Default 4: thrust and hub
         moments are periodic at convergence, the BVI spikes are not quite (marker-scale noise of the wake); on
         HART II the 4-revolution average brings the advancing BVI peak-to-peak from 1.8 to 0.9 times the
-        measured one and the BVISPL maximum from +3.6 to +2.4 dB. 1: the last revolution.
+        measured one and the BVISPL maximum from +3.6 to +2.4 dB. 1: the last revolution. Where the wake
+        does not repeat (BO105 at μ = 0.15, γ = −6°: 4-revolution averages of one run span 81.7–88.3 dB in the
+        BVI band) the level depends on this number; ``FreeWakeResult.revolution_records`` keeps the single
+        revolutions and ``loads.wake.solver.block_averaged_results`` gives the block averages.
     tolerance : float
         Relative change of thrust and hub moments between the last two revolutions that counts as periodic.
         [-]
