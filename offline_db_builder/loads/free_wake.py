@@ -150,6 +150,17 @@ class FreeWakeSettings:
         convection and the blade loads, so that the self-induction of the curved vortices and their passage
         over the blades follow the filament rather than the marker spacing. 0 (default): the chords between
         markers. [deg]
+    far_wake_revolutions : float or None
+        Prescribed far wake: the tip vortices (and inboard far-wake filaments) go on beyond the free wake age
+        for this many revolutions as markers convected with the free stream and the momentum inflow only (no
+        longer free, no velocity evaluations of their own). Their induced velocity reaches the blades and
+        the free wake at the cost of more segments, not more markers. None (default): as many as
+        ``wake_revolutions`` (``far_wake_revolutions_active``); 0: the wake ends at ``wake_revolutions``. With
+        it the BO105 descent at γ = −6° is periodic and converged in wake age (README, status). [rev]
+    semi_infinite_closure : bool
+        Close every far-wake filament by a straight vortex along the mean convection, 100 R long
+        (``loads.wake.solver.far_wake_closure_segments``; Helmholtz: vortex lines do not end in the fluid).
+        Default True; False: the filaments end at their last marker.
     """
 
     wake_step_deg: float = 5.0
@@ -177,6 +188,8 @@ class FreeWakeSettings:
     inboard_far_wake: bool | None = None
     rollup_connectors: bool = True
     tip_segment_deg: float = 0.0
+    far_wake_revolutions: float | None = None
+    semi_infinite_closure: bool = True
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, float, float, float]] = [
@@ -197,6 +210,7 @@ class FreeWakeSettings:
             ("n_inboard", self.n_inboard, 1, 20),
             ("chord_points", self.chord_points, 1, 12),
             ("tip_segment_deg", self.tip_segment_deg, 0.0, 15.0),
+            ("far_wake_revolutions", self.far_wake_revolutions_active, 0.0, 40.0),
         ]
         for name, value, lo, hi in checks:
             if not (lo <= value <= hi) or not math.isfinite(value):
@@ -229,11 +243,26 @@ class FreeWakeSettings:
             raise FreeWakeSettingsError(
                 f"FreeWakeSettings.filament_velocity_average = {self.filament_velocity_average!r} must be true or false"
             )
+        if not isinstance(self.semi_infinite_closure, bool):
+            raise FreeWakeSettingsError(
+                f"FreeWakeSettings.semi_infinite_closure = {self.semi_infinite_closure!r} must be true or false"
+            )
         if self.min_revolutions > self.max_revolutions:
             raise FreeWakeSettingsError(
                 f"FreeWakeSettings.min_revolutions = {self.min_revolutions!r} exceeds max_revolutions = "
                 f"{self.max_revolutions!r}"
             )
+
+    @property
+    def far_wake_revolutions_active(self) -> float:
+        """Revolutions of prescribed far wake: ``far_wake_revolutions``, or ``wake_revolutions`` when unset."""
+        if self.far_wake_revolutions is None:
+            return float(self.wake_revolutions)
+        if isinstance(self.far_wake_revolutions, bool) or not isinstance(self.far_wake_revolutions, int | float):
+            raise FreeWakeSettingsError(
+                f"FreeWakeSettings.far_wake_revolutions = {self.far_wake_revolutions!r} must be a number or unset"
+            )
+        return float(self.far_wake_revolutions)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None) -> FreeWakeSettings:
@@ -271,6 +300,8 @@ class FreeWakeSettings:
             dual_vortex_rule=str(self.dual_vortex_rule),
             rollup_connectors=bool(self.rollup_connectors),
             tip_segment_deg=float(self.tip_segment_deg),
+            far_wake_revolutions=self.far_wake_revolutions_active,
+            semi_infinite_closure=bool(self.semi_infinite_closure),
             convection_scheme=str(self.convection_scheme),
             inboard_far_wake=None if self.inboard_far_wake is None else bool(self.inboard_far_wake),
         )

@@ -9,7 +9,8 @@ of the free wake are made with the settings S of the case:
 1. ``base``: S;
 2. ``half_step``: S with ``wake_step_deg`` and ``load_step_deg`` halved (their ratio, hence the divisibility,
    is kept);
-3. ``double_wake_age``: S with ``wake_revolutions`` doubled.
+3. ``double_wake_age``: S with the wake age doubled: ``wake_revolutions`` (free) and ``far_wake_revolutions``
+   (prescribed) both doubled.
 
 For each run the report gives the converged flag, the revolutions, the relative thrust change between the last
 two revolutions (``FreeWakeResult.thrust_history_n``), the hub-moment change relative to thrust × R
@@ -117,14 +118,19 @@ def study_settings(base: FreeWakeSettings) -> dict[str, FreeWakeSettings]:
     -------
     dict
         ``base`` (S), ``half_step`` (wake and load steps halved, so 360° / step and wake step / load step stay
-        integers) and ``double_wake_age`` (``wake_revolutions`` × 2). ``FreeWakeSettings`` validates each.
+        integers) and ``double_wake_age`` (``wake_revolutions`` and ``far_wake_revolutions`` × 2).
+        ``FreeWakeSettings`` validates each.
     """
     return {
         "base": base,
         "half_step": dataclasses.replace(
             base, wake_step_deg=0.5 * base.wake_step_deg, load_step_deg=0.5 * base.load_step_deg
         ),
-        "double_wake_age": dataclasses.replace(base, wake_revolutions=2.0 * base.wake_revolutions),
+        "double_wake_age": dataclasses.replace(
+            base,
+            wake_revolutions=2.0 * base.wake_revolutions,
+            far_wake_revolutions=2.0 * base.far_wake_revolutions_active,
+        ),
     }
 
 

@@ -26,6 +26,7 @@ from offline_db_builder.loads.wake.solver import (
     FreeWakeResult,
     WakeSolverError,
     block_averaged_results,
+    far_wake_closure_segments,
     filament_zigzag_rms,
     inboard_far_wake_active,
     rollup_connector_segments,
@@ -156,7 +157,7 @@ def _climb_model(vc: float) -> tuple:
 def test_axial_climb_inflow_is_momentum_theory_with_induced_power_factor() -> None:
     # Axial climb V_c = 5 m/s: momentum theory v = −V_c/2 + sqrt(V_c²/4 + T/(2ρA)) (Leishman, Principles of
     # Helicopter Aerodynamics, 2nd ed. 2006, eq. 2.84); a real rotor (tip losses, non-uniform inflow) has
-    # κ = v_actual / v ≈ 1.15 (ibid. §3.3). The wake is truncated after 4 revolutions, which lowers κ slightly.
+    # κ = v_actual / v ≈ 1.15 (ibid. §3.3). The free wake ends after 4 revolutions, 4 prescribed ones follow.
     model, st = _climb_model(5.0)
     res = run_free_wake(model, st.solver_settings())
     w = res.r_m * res.dr_m
@@ -538,3 +539,53 @@ def test_blade_motion_passed_to_the_acoustics_is_band_limited() -> None:
     assert noisy.normal_force_n_per_m is lift
     pts = np.array([[0.5, 1.8, -2.2], [-1.0, -1.5, -2.2]])
     assert bvispl_carpet(noisy, pts) == pytest.approx(bvispl_carpet(clean, pts), abs=1e-6)
+
+
+def test_semi_infinite_closure_completes_a_truncated_line_to_the_infinite_line() -> None:
+    # A straight chain ending at the origin, closed along +x: abreast of the end the velocity is the infinite
+    # line's Γ/(2π h) (Katz & Plotkin, Low-Speed Aerodynamics, eq. 2.72); the open chain gives half of it.
+    gam, h = 2.0, 0.4
+    chain = np.stack([np.linspace(-400.0, 0.0, 41), np.zeros(41), np.zeros(41)], axis=-1)
+    a, b = chain[:-1], chain[1:]
+    g, rc = np.full(40, gam), np.full(40, 1e-4)
+    p = np.array([[0.0, h, 0.0]])
+    open_end = induced_velocity_segments(p, a, b, g, rc)[0, 2]
+    ca, cb, cg, cc = far_wake_closure_segments(chain[-1:], g[-1:], rc[-1:], np.array([3.0, 0.0, 0.0]), 400.0)
+    np.testing.assert_allclose(cb - ca, [[400.0, 0.0, 0.0]])
+    closed = open_end + induced_velocity_segments(p, ca, cb, cg, cc)[0, 2]
+    infinite = gam / (2.0 * math.pi * h)
+    assert open_end == pytest.approx(0.5 * infinite, rel=1e-5)
+    assert closed == pytest.approx(infinite, rel=1e-5)
+    with pytest.raises(WakeSolverError, match="direction"):
+        far_wake_closure_segments(chain[-1:], g[-1:], rc[-1:], np.zeros(3), 1.0)
+
+
+def test_prescribed_far_wake_restores_the_downwash_of_a_truncated_climb_wake() -> None:
+    # A climbing rotor's wake is a vortex tube; truncated at a distance L below the disk its axial velocity at
+    # the centre is (γ/2) L / sqrt(L² + R²) instead of γ/2 (the semi-infinite vortex cylinder, Leishman,
+    # Principles of Helicopter Aerodynamics, 2nd ed. 2006, §2.14; test_helical_wake_cylinder… above): the
+    # truncated wake misses part of the inflow. Two revolutions of prescribed wake behind two free ones must
+    # recover most of what a free wake twice as long adds, at the same thrust.
+    model, st = _climb_model(5.0)
+    st = replace(
+        st, wake_revolutions=2.0, min_revolutions=6, max_revolutions=6, far_wake_revolutions=0.0,
+        semi_infinite_closure=False,
+    )
+    runs = {
+        "short": st,
+        "prescribed": replace(st, far_wake_revolutions=2.0, semi_infinite_closure=True),
+        "long": replace(st, wake_revolutions=4.0),
+    }
+    assert FreeWakeSettings(wake_revolutions=3.0).far_wake_revolutions_active == 3.0  # default: as long
+    lam = {}
+    for name, s_run in runs.items():
+        res = run_free_wake(model, s_run.solver_settings())
+        assert res.thrust_n == pytest.approx(3200.0, rel=0.03), name
+        w = res.r_m * res.dr_m
+        lam[name] = float((res.induced_inflow_ratio * w).sum(axis=1).mean() / w.sum())
+    assert lam["long"] > lam["short"] * 1.03  # the truncation matters
+    assert abs(lam["prescribed"] - lam["long"]) < 0.5 * (lam["long"] - lam["short"])
+    with pytest.raises(FreeWakeSettingsError, match="far_wake_revolutions"):
+        FreeWakeSettings(far_wake_revolutions=-1.0)
+    with pytest.raises(FreeWakeSettingsError, match="semi_infinite_closure"):
+        FreeWakeSettings.from_mapping({"semi_infinite_closure": "yes"})

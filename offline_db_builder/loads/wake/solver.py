@@ -72,6 +72,7 @@ __all__ = [
     "RECORD_FIELDS",
     "block_averaged_results",
     "filament_zigzag_rms",
+    "far_wake_closure_segments",
     "CONVECTION_SCHEMES",
     "convection_scheme_active",
     "inboard_far_wake_active",
@@ -173,6 +174,8 @@ class SolverSettings:
     convection_scheme: str = "auto"
     rollup_connectors: bool = True
     tip_segment_deg: float = 0.0
+    far_wake_revolutions: float = 0.0
+    semi_infinite_closure: bool = False
 
 
 @dataclass
@@ -348,6 +351,45 @@ def spline_refined_chain_segments(
         q = CubicSpline(np.arange(n_m, dtype=float), p, axis=-2)(t.reshape(-1))
         q = q.reshape(*p.shape[:-2], n_m - 1, n + 1, 3)
     return q[..., :-1, :].reshape(-1, 3), q[..., 1:, :].reshape(-1, 3), g, rc
+
+
+def far_wake_closure_segments(
+    chain_ends_m: Array, gamma_m2_s: Array, core_m: Array, direction: Array, length_m: float
+) -> tuple[Array, Array, Array, Array]:
+    """Straight vortex segments that continue filaments from their last markers along a fixed direction.
+
+    A vortex line cannot end in the fluid (Helmholtz's second theorem); a wake truncated at a finite age
+    leaves open ends whose induced velocity has no physical counterpart. Continuing each filament by a
+    straight line of its end strength, long against the rotor (semi-infinite in effect), closes it the way the
+    far wake, swept away with the mean convection, does.
+
+    Parameters
+    ----------
+    chain_ends_m : ndarray (M, 3)
+        Last marker of every filament. [m]
+    gamma_m2_s : ndarray (M,)
+        Strength of the last segment of every filament (Γ points away from the rotor along the filament).
+        [m²/s]
+    core_m : ndarray (M,)
+        Core radius at the end. [m]
+    direction : ndarray (3,)
+        Direction of the continuation (the mean wake convection); normalised here. [-]
+    length_m : float
+        Length of the continuation. [m]
+
+    Returns
+    -------
+    tuple of ndarray
+        Segment starts (M, 3), ends (M, 3), Γ (M,), rc (M,).
+    """
+    d = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(d))
+    if norm <= 0.0 or length_m <= 0.0:
+        raise WakeSolverError(f"far-wake closure needs a direction and a length > 0 (got |d| = {norm}, {length_m})")
+    a = np.asarray(chain_ends_m, dtype=float).reshape(-1, 3)
+    return a, a + (length_m / norm) * d[None, :], np.asarray(gamma_m2_s, float).reshape(-1), np.asarray(
+        core_m, float
+    ).reshape(-1)
 
 
 class _Wake:
@@ -703,6 +745,24 @@ def run_free_wake(
     wake.g_tip[:] = gamma0
     if rollup:
         wake.g_tip[:, :n_near] = 0.0
+    # prescribed far wake beyond the free one: markers that leave the free wake drift on with the free stream
+    # and the momentum inflow (the initial helix), no longer free; segment j joins marker j − 1 (the last free
+    # one for j = 0) to marker j
+    n_rig = int(round(max(0.0, st.far_wake_revolutions) * steps_per_rev))
+    rig_ages = np.arange(n_far + 1, n_far + 1 + n_rig)
+    rig_tip = np.zeros((nb, n_rig, 3))
+    rig_root = np.zeros((nb, n_root, n_rig, 3))
+    for j, age in enumerate(rig_ages.tolist()):
+        edges_age = blade_geometry(-age * dpsi_w)[0]
+        rig_tip[:, j] = edges_age[:, -1] + drift * age * dt_w
+        rig_root[:, :, j] = edges_age[:, inb_edge] + drift * age * dt_w
+    rig_tip2 = rig_tip.copy()
+    g_rig_tip = np.full((nb, n_rig), gamma0)
+    g_rig_tip2 = np.zeros((nb, n_rig))
+    g_rig_root = np.zeros((nb, n_root, n_rig))
+    if n_root:
+        g_rig_root[:, 0] = -gamma0
+    closure_length = 100.0 * big_r
     # which near-wake trailers roll up into the tip vortex (outboard of the circulation peak when trailed)
     near_out = np.zeros((nb, n_edge, n_near), dtype=bool)
     if n_root:
@@ -775,6 +835,59 @@ def run_free_wake(
         ) * np.ones_like(g)
 
     connectors = bool(st.rollup_connectors) and rollup
+    ages_rig: Array = (n_far + np.arange(n_rig, dtype=float) + 0.5) * dpsi_w
+    age_end = (n_far + n_rig) * dpsi_w
+
+    def far_wake_segments(
+        last: tuple[Array, Array, Array], g_end: tuple[Array, Array, Array], tau: float
+    ) -> tuple[Array, Array, Array, Array]:
+        """Prescribed far wake and semi-infinite closure, from the last free markers (tip, tip2, root) with
+        the end strengths of the free filaments, ``tau`` seconds after the current wake step."""
+        parts = []
+        ends, g_ends, c_ends = [], [], []
+        for k, (rig, g_rig) in enumerate(((rig_tip, g_rig_tip), (rig_tip2, g_rig_tip2), (rig_root, g_rig_root))):
+            chain = np.concatenate([last[k][..., None, :], rig + tau * drift], axis=-2)
+            if k < 2:
+                core_rig = squire_core_radius(
+                    ages_rig, tip_core0, g_rig, om, turbulent_coefficient=st.turbulent_coefficient
+                ) * np.ones_like(g_rig)
+            else:
+                core_rig = np.full_like(g_rig, root_core)
+            parts.append(_segments_from_chains(chain, g_rig, core_rig))
+            g_last = g_rig[..., -1] if n_rig else g_end[k]
+            ends.append(chain[..., -1, :].reshape(-1, 3))
+            g_ends.append(np.asarray(g_last, float).reshape(-1))
+            if k < 2:
+                c_ends.append(
+                    squire_core_radius(
+                        age_end, tip_core0, g_ends[-1], om, turbulent_coefficient=st.turbulent_coefficient
+                    )
+                    * np.ones_like(g_ends[-1])
+                )
+            else:
+                c_ends.append(np.full(g_ends[-1].size, root_core))
+        if st.semi_infinite_closure:
+            parts.append(
+                far_wake_closure_segments(
+                    np.concatenate(ends), np.concatenate(g_ends), np.concatenate(c_ends), drift, closure_length
+                )
+            )
+        return (
+            np.concatenate([q[0] for q in parts]),
+            np.concatenate([q[1] for q in parts]),
+            np.concatenate([q[2] for q in parts]),
+            np.concatenate([q[3] for q in parts]),
+        )
+
+    def far_wake_of(wk: _Wake, g_src: _Wake, tau: float = 0.0) -> tuple[Array, Array, Array, Array]:
+        return far_wake_segments(
+            (wk.tip[:, -1], wk.tip2[:, -1], wk.root[:, :, -1]),
+            (g_src.g_tip[:, -1], g_src.g_tip2[:, -1], g_src.g_root[:, :, -1]),
+            tau,
+        )
+
+    n_far_segs = far_wake_of(wake, wake)[0].shape[0]
+    own_young = [np.concatenate([m, np.zeros(n_far_segs, dtype=bool)]) for m in own_young]
 
     def tip_segments(chain: Array, g: Array, core: Array, second: bool) -> tuple[Array, Array, Array, Array]:
         """Segments of the main (or second) tip vortices: chords between markers, or curved elements."""
@@ -802,6 +915,7 @@ def run_free_wake(
                 wk.near, wk.g_near, np.broadcast_to(edge_core[None, :, None], wk.g_near.shape).copy()
             ),
             tip_segments(wk.tip2, wk.g_tip2, far_cores(wk.g_tip2), True),
+            far_wake_of(wk, wk),
             (
                 blade_edges[:, :-1].reshape(-1, 3),
                 blade_edges[:, 1:].reshape(-1, 3),
@@ -863,6 +977,7 @@ def run_free_wake(
                     _segments_from_chains(adv.near, wake.g_near, core_near),
                     tip_segments(adv.tip2, wake.g_tip2, core_tip2, True),
                     connector_segments(adv, near_out),
+                    far_wake_of(adv, wake, tau),
                 ]
                 oa = np.concatenate([s[0] for s in segs_old])
                 ob = np.concatenate([s[1] for s in segs_old])
@@ -983,6 +1098,14 @@ def run_free_wake(
             p_new = pts + dt_w * v_use
             adv = _Wake(nb, n_far, n_near, n_edge, n_root)
             adv.set_points(p_new)
+            if n_rig:
+                # the oldest free markers leave the free wake and join the prescribed far wake
+                rig_tip = np.concatenate([adv.tip[:, -1:], rig_tip[:, :-1] + dt_w * drift], axis=1)
+                rig_tip2 = np.concatenate([adv.tip2[:, -1:], rig_tip2[:, :-1] + dt_w * drift], axis=1)
+                rig_root = np.concatenate([adv.root[:, :, -1:], rig_root[:, :, :-1] + dt_w * drift], axis=2)
+                g_rig_tip = np.concatenate([wake.g_tip[:, -1:], g_rig_tip[:, :-1]], axis=1)
+                g_rig_tip2 = np.concatenate([wake.g_tip2[:, -1:], g_rig_tip2[:, :-1]], axis=1)
+                g_rig_root = np.concatenate([wake.g_root[:, :, -1:], g_rig_root[:, :, :-1]], axis=2)
             edges = geo[0]
             gmax_idx = np.argmax(np.abs(gamma), axis=1)
             gmax = gamma[np.arange(nb), gmax_idx]
