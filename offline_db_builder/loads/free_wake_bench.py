@@ -2,12 +2,10 @@
 asserted).
 
 - ``free_wake_rev_s``: wall time of one revolution of the time-marching wake (BO105-like rotor, μ = 0.15, 6°
-  descent, default FreeWakeSettings: 5° markers, 0.5° load step, 4.5 revolutions of wake), median of the
-  revolutions
-  after the first (numba compilation excluded);
-- ``free_wake_rev_s_by_wake_revolutions``: the same for wake lengths of 1, 2 and 4 revolutions (cost growth
-with
-  wake length: the Biot–Savart sum is O(N_markers²));
+  descent, default FreeWakeSettings: 5° markers, 0.5° load step, 4.5 revolutions of free wake followed by as
+  many of prescribed far wake), median of the revolutions after the first (numba compilation excluded);
+- ``free_wake_rev_s_by_wake_revolutions``: the same for free wakes of 1, 2 and 4 revolutions, each with a
+  prescribed far wake as long (cost growth with wake length: the Biot–Savart sum is O(N_markers × N_segments));
 - ``free_wake_hemisphere_s``: one complete free-wake hemisphere case on the 5° grid: trim → free-wake loads to
   periodic convergence → Farassat 1A hemisphere (acoustics defaults), with the split into loads and acoustics.
 """

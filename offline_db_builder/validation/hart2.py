@@ -83,7 +83,8 @@ REDUCED = FreeWakeSettings(
     max_revolutions=8,
     tolerance=0.02,
 )
-#: Reported version: 5° wake markers, 0.5° load step, 4.5 revolutions of wake (the FreeWakeSettings defaults).
+#: Reported version: 5° wake markers, 0.5° load step, 4.5 revolutions of free wake and as many of prescribed far
+#: wake (the FreeWakeSettings defaults).
 FULL = FreeWakeSettings(
     wake_step_deg=5.0,
     load_step_deg=0.5,
