@@ -62,6 +62,32 @@ def test_straight_segment_matches_infinite_line_and_semi_infinite_end() -> None:
     assert v[0, 2] == pytest.approx(0.5 / (2 * math.pi * 0.5), rel=1e-5)
 
 
+def test_polygon_ring_on_axis_in_both_kernels_and_inert_segments_skipped() -> None:
+    # Regular N-gon of side 2s, apothem a, on its axis at height z: each side gives Γ/(4π h) · 2s/√(s² + h²)
+    # with h = √(a² + z²) (straight segment, Katz & Plotkin eq. 2.68), axial part a/h of it. 1000 points x
+    # 2500 sides run the parallel kernel, 10 points the serial one; zero-strength and zero-length segments
+    # mixed in must change nothing.
+    n, radius, g = 2500, 1.3, 2.0
+    phi = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    ring = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros(n + 1)], axis=1)
+    a_seg, b_seg = ring[:-1], ring[1:]
+    inert_a = np.array([[0.3, 0.2, 0.1], [0.5, 0.5, 0.5]])
+    inert_b = np.array([[0.9, -0.4, 0.2], [0.5, 0.5, 0.5]])
+    a_all = np.concatenate([inert_a[:1], a_seg, inert_a[1:]])
+    b_all = np.concatenate([inert_b[:1], b_seg, inert_b[1:]])
+    g_all = np.concatenate([[0.0], np.full(n, g), [5.0]])
+    core = np.full(n + 2, 1e-4)
+    s_half, apothem = radius * math.sin(math.pi / n), radius * math.cos(math.pi / n)
+    for n_pts in (1000, 10):
+        z = np.linspace(-2.0, 2.0, n_pts)
+        pts = np.stack([np.zeros(n_pts), np.zeros(n_pts), z], axis=1)
+        v = induced_velocity_segments(pts, a_all, b_all, g_all, core)
+        h = np.sqrt(apothem**2 + z**2)
+        exact = n * g / (4 * math.pi * h) * 2 * s_half / np.sqrt(s_half**2 + h**2) * apothem / h
+        np.testing.assert_allclose(v[:, 2], exact, rtol=1e-9)
+        np.testing.assert_allclose(v[:, :2], 0.0, atol=1e-9)
+
+
 def test_vatistas_core_profile() -> None:
     # Vatistas n = 2: v_θ(rc) = Γ / (2π rc √2), solid-body rotation near the axis (Vatistas et al. 1991).
     rc, g = 0.02, 3.0

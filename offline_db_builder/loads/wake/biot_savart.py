@@ -105,10 +105,23 @@ def vatistas_swirl_velocity(radius_m: Array, circulation_m2_s: float, core_radiu
     return circulation_m2_s * r / (2.0 * np.pi * np.sqrt(core_radius_m**4 + r**4))
 
 
-def _induced_kernel_py(points: Array, seg_a: Array, seg_b: Array, gamma: Array, core: Array, out: Array) -> None:
+def _induced_kernel_py(
+    points: Array,
+    ax: Array,
+    ay: Array,
+    az: Array,
+    r0x: Array,
+    r0y: Array,
+    r0z: Array,
+    inv_l2: Array,
+    g4pi: Array,
+    rc4: Array,
+    out: Array,
+) -> None:
+    # Segment data in separate contiguous arrays (start point A, r0 = B − A, 1/|r0|², Γ/4π, rc⁴) and an
+    # inner loop without branches: with fastmath and the numpy error model LLVM vectorises it (AVX2).
     n_p = points.shape[0]
-    n_s = seg_a.shape[0]
-    inv4pi = 1.0 / (4.0 * np.pi)
+    n_s = ax.shape[0]
     for i in numba.prange(n_p):
         px = points[i, 0]
         py = points[i, 1]
@@ -117,34 +130,20 @@ def _induced_kernel_py(points: Array, seg_a: Array, seg_b: Array, gamma: Array, 
         uy = 0.0
         uz = 0.0
         for j in range(n_s):
-            g = gamma[j]
-            if g == 0.0:
-                continue
-            ax = seg_a[j, 0]
-            ay = seg_a[j, 1]
-            az = seg_a[j, 2]
-            r0x = seg_b[j, 0] - ax
-            r0y = seg_b[j, 1] - ay
-            r0z = seg_b[j, 2] - az
-            r1x = px - ax
-            r1y = py - ay
-            r1z = pz - az
-            r2x = r1x - r0x
-            r2y = r1y - r0y
-            r2z = r1z - r0z
+            r1x = px - ax[j]
+            r1y = py - ay[j]
+            r1z = pz - az[j]
+            r2x = r1x - r0x[j]
+            r2y = r1y - r0y[j]
+            r2z = r1z - r0z[j]
             cx = r1y * r2z - r1z * r2y
             cy = r1z * r2x - r1x * r2z
             cz = r1x * r2y - r1y * r2x
-            c2 = cx * cx + cy * cy + cz * cz
-            l2 = r0x * r0x + r0y * r0y + r0z * r0z
-            if l2 < 1e-24:
-                continue
-            n1 = np.sqrt(r1x * r1x + r1y * r1y + r1z * r1z) + 1e-12
-            n2 = np.sqrt(r2x * r2x + r2y * r2y + r2z * r2z) + 1e-12
-            dot = r0x * (r1x / n1 - r2x / n2) + r0y * (r1y / n1 - r2y / n2) + r0z * (r1z / n1 - r2z / n2)
-            h2 = c2 / l2
-            rc = core[j]
-            f = g * inv4pi * dot / (l2 * np.sqrt(rc * rc * rc * rc + h2 * h2))
+            i1 = 1.0 / (np.sqrt(r1x * r1x + r1y * r1y + r1z * r1z) + 1e-12)
+            i2 = 1.0 / (np.sqrt(r2x * r2x + r2y * r2y + r2z * r2z) + 1e-12)
+            dot = r0x[j] * (r1x * i1 - r2x * i2) + r0y[j] * (r1y * i1 - r2y * i2) + r0z[j] * (r1z * i1 - r2z * i2)
+            h2 = (cx * cx + cy * cy + cz * cz) * inv_l2[j]
+            f = g4pi[j] * dot * inv_l2[j] / np.sqrt(rc4[j] + h2 * h2)
             ux += f * cx
             uy += f * cy
             uz += f * cz
@@ -153,9 +152,9 @@ def _induced_kernel_py(points: Array, seg_a: Array, seg_b: Array, gamma: Array, 
         out[i, 2] += uz
 
 
-
-_induced_kernel = numba.njit(parallel=True, fastmath=True, cache=True)(_induced_kernel_py)
-_induced_kernel_serial = numba.njit(parallel=False, fastmath=True, cache=True)(_induced_kernel_py)
+_JIT = {"fastmath": True, "cache": True, "error_model": "numpy"}
+_induced_kernel = numba.njit(parallel=True, **_JIT)(_induced_kernel_py)
+_induced_kernel_serial = numba.njit(parallel=False, **_JIT)(_induced_kernel_py)
 
 #: Below this many point–segment interactions the serial kernel is used (thread start-up costs more). [-]
 PARALLEL_THRESHOLD = 2_000_000
@@ -194,9 +193,23 @@ def induced_velocity_segments(
     if rc.size and float(rc.min()) <= 0.0:
         raise ValueError(f"core_radius_m must be > 0, got min {float(rc.min())!r}")
     out = np.zeros_like(p)
+    r0 = b - a
+    l2 = np.einsum("ij,ij->i", r0, r0)
+    # segments of zero strength (tip chains before roll-up, an absent second vortex) or of zero length
+    # add nothing: they are dropped before the sum
+    live = (g != 0.0) & (l2 >= 1e-24)
+    if not live.all():
+        a, r0, l2, g, rc = a[live], r0[live], l2[live], g[live], rc[live]
     if p.shape[0] and a.shape[0]:
+        args = (
+            *(np.ascontiguousarray(x) for x in (a[:, 0], a[:, 1], a[:, 2], r0[:, 0], r0[:, 1], r0[:, 2])),
+            1.0 / l2,
+            g / (4.0 * np.pi),
+            rc**4,
+            out,
+        )
         if p.shape[0] * a.shape[0] >= PARALLEL_THRESHOLD:
-            _induced_kernel(p, a, b, g, rc, out)
+            _induced_kernel(p, *args)
         else:
-            _induced_kernel_serial(p, a, b, g, rc, out)
+            _induced_kernel_serial(p, *args)
     return out

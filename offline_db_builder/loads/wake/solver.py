@@ -923,13 +923,21 @@ def run_free_wake(
                 np.full(nb * n_r, nw_core),
             ),
         ]
-        v = induced_velocity_segments(
-            wk.points(),
+        pts_all = wk.points()
+        n_tip2 = wk.tip2.size // 3
+        # without the dual vortex the second tip chain never carries circulation: its markers only follow
+        # the main tip vortex (same velocity), and the sum is not evaluated for them
+        n_eval = pts_all.shape[0] - (0 if st.dual_vortex else n_tip2)
+        v = np.empty_like(pts_all)
+        v[:n_eval] = induced_velocity_segments(
+            pts_all[:n_eval],
             np.concatenate([sg[0] for sg in segs]),
             np.concatenate([sg[1] for sg in segs]),
             np.concatenate([sg[2] for sg in segs]),
             np.concatenate([sg[3] for sg in segs]),
         ) + v_inf[None, :]
+        if not st.dual_vortex:
+            v[n_eval:] = v[: wk.tip.size // 3]
         if st.filament_velocity_average:
             v = _average_tip_vortex_velocity(v, nb, n_far, n_near, n_edge, n_root)
         return v
