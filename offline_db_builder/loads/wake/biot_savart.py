@@ -152,9 +152,10 @@ def _induced_kernel_py(
         out[i, 2] += uz
 
 
-_JIT = {"fastmath": True, "cache": True, "error_model": "numpy"}
-_induced_kernel = numba.njit(parallel=True, **_JIT)(_induced_kernel_py)
-_induced_kernel_serial = numba.njit(parallel=False, **_JIT)(_induced_kernel_py)
+_induced_kernel = numba.njit(parallel=True, fastmath=True, cache=True, error_model="numpy")(_induced_kernel_py)
+_induced_kernel_serial = numba.njit(parallel=False, fastmath=True, cache=True, error_model="numpy")(
+    _induced_kernel_py
+)
 
 #: Below this many point–segment interactions the serial kernel is used (thread start-up costs more). [-]
 PARALLEL_THRESHOLD = 2_000_000
