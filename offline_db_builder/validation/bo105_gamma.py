@@ -55,10 +55,11 @@ BAND_LO_HZ, BAND_HI_HZ = 200.0, 1000.0
 REDUCED = FreeWakeSettings(wake_step_deg=10.0, load_step_deg=1.0, n_r=16, wake_revolutions=1.5,
                            min_revolutions=4, max_revolutions=10, tolerance=0.02)
 #: The reported version: the default free wake with a 24-revolution rotor-synchronous average. Level flight
-#: does not repeat from one revolution to the next (4-revolution blocks of one run span 77.9–86.5 dB with the
-#: prescribed far wake, 20 Dec 2026; the single loud revolutions have their steepest loading change on the
-#: tip panel at ψ = 65–75°); 24 revolutions bring it within about ±1 dB of its running mean. With the
-#: prescribed far wake γ = −6° is periodic (blocks 87.8–88.7 dB; without it they spanned 81.7–88.3 dB).
+#: does not repeat from one revolution to the next (4-revolution blocks of one run span 77.5–87.5 dB with the
+#: prescribed far wake and the vectorised kernel, 20 Dec 2026; the single loud revolutions have their
+#: steepest loading change on the tip panel at ψ = 65–75°); 24 revolutions bring it within about ±1 dB of its
+#: running mean. With the prescribed far wake γ = −6° is nearly periodic (blocks 86.2–88.2 dB; without it
+#: they spanned 81.7–88.3 dB).
 FULL = FreeWakeSettings(average_revolutions=24)
 
 
