@@ -179,6 +179,20 @@ class FreeWakeSettings:
         Close every far-wake filament by a straight vortex along the mean convection, 100 R long
         (``loads.wake.solver.far_wake_closure_segments``; Helmholtz: vortex lines do not end in the fluid).
         Default True; False: the filaments end at their last marker.
+    periodic_relaxation : float or None
+        Periodic relaxation of the wake for steady flight: at the end of every revolution from
+        ``periodic_relaxation_start`` on, the marching state (the markers and the marker history of the
+        predictor–corrector) is set to x_ref + ω (x − x_ref), with x_ref the state one revolution before and ω
+        this value, 0 < ω ≤ 1. This is the under-relaxed fixed-point iteration of the one-revolution map: its
+        fixed points are the wakes that repeat every revolution, i.e. the periodic solutions of the time
+        marching, and the relaxation damps the cycle-to-cycle wandering that the free marching amplifies, as the
+        periodic boundary condition and the relaxation factor of the relaxation free-wake schemes do (Bagai &
+        Leishman, J. AHS 40(3), 1995). ``FreeWakeResult.wake_periodicity_rms_m`` gives the residual per
+        revolution (RMS change of the tip-vortex markers from the same azimuth one revolution before): the
+        relaxed wake is a periodic solution only where it has gone to zero. None (default) or 1: time
+        marching only.
+    periodic_relaxation_start : int
+        First revolution relaxed (the starting wake needs at least one free revolution). Default 2.
     """
 
     wake_step_deg: float = 5.0
@@ -212,6 +226,8 @@ class FreeWakeSettings:
     tip_segment_deg: float = 0.0
     far_wake_revolutions: float | None = None
     semi_infinite_closure: bool = True
+    periodic_relaxation: float | None = None
+    periodic_relaxation_start: int = 2
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, float, float, float]] = [
@@ -234,6 +250,7 @@ class FreeWakeSettings:
             ("span_points", self.span_points, 1, 12),
             ("tip_segment_deg", self.tip_segment_deg, 0.0, 15.0),
             ("far_wake_revolutions", self.far_wake_revolutions_active, 0.0, 40.0),
+            ("periodic_relaxation_start", self.periodic_relaxation_start, 2, 200),
         ]
         for name, value, lo, hi in checks:
             if not (lo <= value <= hi) or not math.isfinite(value):
@@ -261,6 +278,15 @@ class FreeWakeSettings:
             isinstance(self.cn_max, (int, float)) and math.isfinite(self.cn_max) and 0.05 <= self.cn_max <= 5.0
         ):
             raise FreeWakeSettingsError(f"FreeWakeSettings.cn_max = {self.cn_max!r} must be unset or in [0.05, 5]")
+        if self.periodic_relaxation is not None and not (
+            isinstance(self.periodic_relaxation, (int, float))
+            and not isinstance(self.periodic_relaxation, bool)
+            and math.isfinite(self.periodic_relaxation)
+            and 0.05 <= self.periodic_relaxation <= 1.0
+        ):
+            raise FreeWakeSettingsError(
+                f"FreeWakeSettings.periodic_relaxation = {self.periodic_relaxation!r} must be unset or in [0.05, 1]"
+            )
         if self.rollup_centroid not in ROLLUP_CENTROIDS:
             raise FreeWakeSettingsError(
                 f"FreeWakeSettings.rollup_centroid = {self.rollup_centroid!r} must be one of {list(ROLLUP_CENTROIDS)}"
@@ -343,6 +369,8 @@ class FreeWakeSettings:
             semi_infinite_closure=bool(self.semi_infinite_closure),
             convection_scheme=str(self.convection_scheme),
             inboard_far_wake=None if self.inboard_far_wake is None else bool(self.inboard_far_wake),
+            periodic_relaxation=None if self.periodic_relaxation is None else float(self.periodic_relaxation),
+            periodic_relaxation_start=int(self.periodic_relaxation_start),
         )
 
 

@@ -514,18 +514,49 @@ def test_filament_velocity_average_damps_the_marker_scale_zigzag() -> None:
     assert zz[1] < 0.5 * zz[0]
 
 
+@functools.cache
+def _trimmed_climb_run(average_revolutions: int, periodic_relaxation: float | None = None) -> FreeWakeResult:
+    """The climbing rotor of ``_climb_model``, trimmed to its thrust (shared by the tests below)."""
+    model, st = _climb_model(5.0)
+    ss = replace(st, average_revolutions=average_revolutions, periodic_relaxation=periodic_relaxation)
+    return run_free_wake(model, ss.solver_settings())
+
+
 def test_rotor_synchronous_average_of_a_periodic_solution_is_the_solution() -> None:
     # axial climb: the converged loads repeat every revolution, so their average over three revolutions equals
     # the last one; the solver marches the extra revolutions after the 8 it needs and says how many it averaged
-    model, st = _climb_model(5.0)
-    one = run_free_wake(model, replace(st, average_revolutions=1).solver_settings())
-    three = run_free_wake(model, replace(st, average_revolutions=3).solver_settings())
+    one, three = _trimmed_climb_run(1), _trimmed_climb_run(3)
     assert (one.averaged_revolutions, one.revolutions) == (1, 8)
     assert (three.averaged_revolutions, three.revolutions) == (3, 10)
     f1, f3 = one.normal_force_n_per_m, three.normal_force_n_per_m
     assert np.max(np.abs(f3 - f1)) < 0.01 * np.max(np.abs(f1))
     with pytest.raises(FreeWakeSettingsError, match="average_revolutions"):
         FreeWakeSettings(average_revolutions=0)
+
+
+def test_periodic_relaxation_leaves_a_periodic_wake_unchanged_and_reports_its_residual() -> None:
+    # The relaxed one-revolution map x ← x_T + ω (x − x_T), x_T the wake one revolution before, has the
+    # periodic wakes of the time marching as its fixed points (the periodic condition of the relaxation
+    # free-wake schemes, Bagai & Leishman, J. AHS 40(3), 1995): the axial-climb wake, periodic after a few
+    # revolutions, gives the loads of plain time marching with ω = 0.5. The residual (RMS change of the
+    # tip-vortex markers over one revolution) shows that the old wake of plain marching still wanders
+    # (0.3–0.7 m on R = 2 m after 2–8 revolutions); the relaxation damps that (0.13 m after 8).
+    free, relaxed = _trimmed_climb_run(1), _trimmed_climb_run(1, 0.5)
+    assert relaxed.thrust_n == pytest.approx(free.thrust_n, rel=5e-3)
+    f0, f1 = free.normal_force_n_per_m, relaxed.normal_force_n_per_m
+    assert np.max(np.abs(f1 - f0)) < 0.02 * np.max(np.abs(f0))
+    for res in (free, relaxed):
+        hist = res.wake_periodicity_rms_m
+        assert len(hist) == res.revolutions and math.isnan(hist[0])
+    h_free, h_relaxed = free.wake_periodicity_rms_m, relaxed.wake_periodicity_rms_m
+    assert h_relaxed[-1] < 0.6 * h_relaxed[1] and h_relaxed[-1] < 0.6 * h_free[-1]
+    ss = FreeWakeSettings(periodic_relaxation=0.5, periodic_relaxation_start=3).solver_settings()
+    assert (ss.periodic_relaxation, ss.periodic_relaxation_start) == (0.5, 3)
+    for bad in (0.0, 1.5, True, float("nan")):
+        with pytest.raises(FreeWakeSettingsError, match="periodic_relaxation"):
+            FreeWakeSettings(periodic_relaxation=bad)
+    with pytest.raises(FreeWakeSettingsError, match="periodic_relaxation_start"):
+        FreeWakeSettings(periodic_relaxation_start=1)
 
 
 def _trailers(gamma_outboard: list[float]) -> np.ndarray:

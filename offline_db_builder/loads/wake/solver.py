@@ -188,6 +188,8 @@ class SolverSettings:
     tip_segment_deg: float = 0.0
     far_wake_revolutions: float = 0.0
     semi_infinite_closure: bool = False
+    periodic_relaxation: float | None = None
+    periodic_relaxation_start: int = 2
 
 
 @dataclass
@@ -224,6 +226,9 @@ class FreeWakeResult:
     # the single revolutions of the average, keyed like the fields above ("pitch", "z", "slope", "fn", "fc",
     # "cnm2", "alpha", "lam_i"; (n_psi, n_r) each): their spread is the cycle-to-cycle variation of the loads
     revolution_records: list[dict[str, Array]] = field(default_factory=list)
+    # per revolution: RMS over the wake steps and the tip-vortex markers of the change from the same azimuth one
+    # revolution before (NaN for the first) [m]; zero for a periodic wake
+    wake_periodicity_rms_m: list[float] = field(default_factory=list)
 
 
 #: FreeWakeResult field of each key of ``FreeWakeResult.revolution_records``.
@@ -903,6 +908,9 @@ def run_free_wake(
     cn_limit = None if st.cn_max is None else float(st.cn_max)
     if cn_limit is not None and not cn_limit > 0.0:
         raise WakeSolverError(f"cn_max = {st.cn_max!r} must be > 0")
+    relax = None if st.periodic_relaxation is None else float(st.periodic_relaxation)
+    if relax is not None and not 0.0 < relax <= 1.0:
+        raise WakeSolverError(f"periodic_relaxation = {st.periodic_relaxation!r} must be in (0, 1]")
     if st.rollup_centroid not in ROLLUP_CENTROIDS:
         raise WakeSolverError(f"rollup_centroid = {st.rollup_centroid!r} must be one of {ROLLUP_CENTROIDS}")
     if st.collocation not in COLLOCATIONS:
@@ -1077,8 +1085,14 @@ def run_free_wake(
     rollup_weights: list[Array] = []  # |Γ| weights of the roll-up centroids of the current step
     n_average = max(1, int(st.average_revolutions))
     rec_revs: list[dict[str, Array]] = []
+    # tip-vortex markers of the previous revolution at each wake step (periodicity residual)
+    phase_ref: list[Array | None] = [None] * steps_per_rev
+    periodicity_hist: list[float] = []
+    rev_state: tuple[Array, Array, Array] | None = None
+    n_tip_free = nb * (n_far + 1)
     for rev in range(1, st.max_revolutions + n_average):
         t_rev = time.perf_counter()
+        per_sq, per_n = 0.0, 0
         thrust_acc = 0.0
         mx_acc = 0.0
         my_acc = 0.0
@@ -1339,6 +1353,13 @@ def run_free_wake(
                 wake.tip2[:, k0:] = pc2b_corrector(
                     now.tip2[:, k0:], before.tip2[:, k0:], wake.tip2[:, k0], v_pred.tip2[:, k0:], dt_w
                 )
+            # periodicity residual: change of the tip-vortex markers from the same phase one revolution before
+            p_step = wake.points()[:n_tip_free]
+            p_ref = phase_ref[step]
+            if p_ref is not None:
+                per_sq += float(np.sum((p_step - p_ref) ** 2))
+                per_n += n_tip_free
+            phase_ref[step] = p_step
             pts_prev = pts
             # velocity history must follow the shift of marker indices
             v_sh = _Wake(nb, n_far, n_near, n_edge, n_root)
@@ -1353,6 +1374,22 @@ def run_free_wake(
                 tip_frames.append(wake.tip.copy())
             if not np.all(np.isfinite(wake.tip)):
                 raise WakeSolverError(f"wake markers diverged at revolution {rev}")
+        periodicity_hist.append(math.sqrt(per_sq / per_n) if per_n else float("nan"))
+        # periodic relaxation: x ← x_T + ω (x − x_T) of the marching state (markers and their history) one
+        # revolution apart, a relaxed fixed-point iteration of the one-revolution map, whose fixed points are
+        # the periodic solutions of the time marching
+        if relax is not None and pts_prev is not None and v_prev is not None:
+            if rev_state is not None and rev >= st.periodic_relaxation_start and relax < 1.0:
+                ref_p, ref_prev, ref_v = rev_state
+                wake.set_points(ref_p + relax * (wake.points() - ref_p))
+                # the age-0 markers stay on the blade
+                wake.tip[:, 0] = edges[:, -1]
+                wake.tip2[:, 0] = edges[:, -1]
+                wake.root[:, :, 0] = edges[:, inb_edge]
+                wake.near[:, :, 0] = edges[:, :n_edge]
+                pts_prev = ref_prev + relax * (pts_prev - ref_prev)
+                v_prev = ref_v + relax * (v_prev - ref_v)
+            rev_state = (wake.points(), pts_prev, v_prev)
         t_period = 2.0 * math.pi / om
         thrust = thrust_acc / t_period
         result_hist_t.append(thrust)
@@ -1423,5 +1460,6 @@ def run_free_wake(
         averaged_revolutions=len(rec_revs),
         tip_zigzag_rms_m=filament_zigzag_rms(wake.tip[:, min(n_near, n_far - 2) :, 2]),
         revolution_records=rec_revs,
+        wake_periodicity_rms_m=periodicity_hist,
     )
     return res
