@@ -21,6 +21,9 @@ count, median miss distance h/c (vortex above the blade > 0) and the count withi
 0.8–0.9 R; advancing_tip ψ 20–120°, r ≥ 0.9 R; lateral ψ 70–120°, r < 0.9 R; front_and_retreating, the rest)
 the band level with the loads' harmonics above 12/rev kept only there.
 
+``wake_periodicity_rms_m`` is the last revolution's RMS change of the tip-vortex markers from the same azimuth
+one revolution before (``FreeWakeResult.wake_periodicity_rms_m``; zero for a periodic wake).
+
 With 8 or more averaged revolutions each case also reports ``bvi_blocks_db`` (the band of consecutive
 4-revolution averages) and ``bvi_block_spread_db`` (their range): the cycle-to-cycle variation of the wake,
 against which differences between cases and runs have to be read.
@@ -133,6 +136,7 @@ def run_gamma_sweep(
             "bvi_band_db": bvi_band_level_db(lv.center_hz, lv.spl_db),
             "oaspl_db": float(10.0 * np.log10(np.mean(10.0 ** (lv.oaspl_db / 10.0)))),
             "tip_zigzag_rms_chords": res.tip_zigzag_rms_m / float(m["chord_m"]),
+            "wake_periodicity_rms_m": res.wake_periodicity_rms_m[-1] if res.wake_periodicity_rms_m else None,
             "advancing_miss_by_age": advancing_miss_by_age(crossings, float(m["chord_m"])),
             "bvi_band_by_region_db": by_region,
             "converged": res.converged,

@@ -30,6 +30,8 @@ def test_coarse_gamma_sweep_reports_levels_and_logs_each_case() -> None:
     assert len(lines) == 2 and lines[1].startswith("[2/2] γ = -6.0°")
     for c in rep["cases"]:
         assert math.isfinite(c["bvi_band_db"]) and 40.0 < c["bvi_band_db"] < 130.0
+        # interface key: the wake's change over the last revolution (m, ≥ 0; not periodic yet after 2–5)
+        assert math.isfinite(c["wake_periodicity_rms_m"]) and c["wake_periodicity_rms_m"] > 0.0
     # descent tilts the tip-path plane back: α_TPP grows by about the change of flight-path angle
     a0, a6 = (c["alpha_tpp_deg"] for c in rep["cases"])
     assert 4.0 < a6 - a0 < 8.0
