@@ -336,6 +336,17 @@ class FreeWakeSettings:
             raise FreeWakeSettingsError(f"unknown free-wake setting(s) {unknown}; valid: {sorted(known)}")
         return cls(**dict(values))
 
+    def with_overrides(self, values: Mapping[str, Any]) -> FreeWakeSettings:
+        """These settings with some fields replaced (validated; unknown keys are an error)."""
+        known = {f.name for f in fields(self)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise FreeWakeSettingsError(f"unknown free-wake setting(s) {unknown}; valid: {sorted(known)}")
+        try:
+            return replace(self, **dict(values))
+        except TypeError as exc:  # a value of the wrong type that a range check compares
+            raise FreeWakeSettingsError(f"free-wake setting(s) {dict(values)}: {exc}") from None
+
     def solver_settings(self) -> SolverSettings:
         """The solver's internal settings record."""
         return SolverSettings(

@@ -1,6 +1,7 @@
 """BVI-band sweep over the flight-path angle for the BO105-like vehicle (issue 5, second must-show item).
 
-``pai-build validate bo105_gamma [--full] [--json] [--gammas -12,-9,-6,-3,0] [--average-revolutions N]``
+``pai-build validate bo105_gamma [--full] [--json] [--gammas -12,-9,-6,-3,0] [--average-revolutions N]
+[--set KEY=VALUE ...]``
 
 At μ = 0.15 the vehicle is trimmed in steady flight for each γ (``trim.trim_steady_flight``), the free-wake
 loads
@@ -24,6 +25,11 @@ the band level with the loads' harmonics above 12/rev kept only there.
 ``wake_periodicity_rms_m`` is the last revolution's RMS change of the tip-vortex markers from the same azimuth
 one revolution before (``FreeWakeResult.wake_periodicity_rms_m``; zero for a periodic wake).
 
+With 2 or more averaged revolutions each case reports ``bvi_single_revolutions_db``, the band of each averaged
+revolution alone, and ``bvi_energy_mean_db``, their energy mean: the level a one-third-octave analyser
+integrates over many revolutions, aperiodic part included, while ``bvi_band_db`` (the band of the
+rotor-synchronous average, the metric of the HART II carpets) keeps only the part that repeats.
+
 With 8 or more averaged revolutions each case also reports ``bvi_blocks_db`` (the band of consecutive
 4-revolution averages) and ``bvi_block_spread_db`` (their range): the cycle-to-cycle variation of the wake,
 against which differences between cases and runs have to be read.
@@ -46,8 +52,9 @@ import numpy as np
 from offline_db_builder.loads.free_wake import FreeWakeSettings, free_wake_model, free_wake_solution, to_blade_loads
 from offline_db_builder.loads.source_regions import SOURCE_REGIONS, loads_impulsive_only_in
 from offline_db_builder.loads.wake.miss_distance import advancing_miss_by_age, tip_vortex_crossings
-from offline_db_builder.loads.wake.solver import FreeWakeResult
+from offline_db_builder.loads.wake.solver import FreeWakeResult, block_averaged_results
 from offline_db_builder.validation.convergence import block_metrics
+from offline_db_builder.validation.settings_cli import add_settings_argument, apply_settings_overrides
 
 __all__ = ["SECTOR_AZIMUTH_DEG", "SECTOR_ELEVATION_DEG", "bvi_band_level_db", "main", "run_gamma_sweep"]
 
@@ -128,6 +135,13 @@ def run_gamma_sweep(
             shaft_rad=loads.shaft_tilt_forward_rad, points_hub=pts_hub, acoustic=acoustic,
         )
         spread = {k: v["bvi_band_db"] for k, v in block_metrics(res, band).items()}
+        single: dict[str, Any] = {}
+        if res.averaged_revolutions >= 2:
+            per_rev = [band(r)["bvi_band_db"] for r in block_averaged_results(res, 1)]
+            single = {
+                "bvi_single_revolutions_db": per_rev,
+                "bvi_energy_mean_db": float(10.0 * np.log10(np.mean(10.0 ** (np.asarray(per_rev) / 10.0)))),
+            }
         td = trim.as_dict()
         rows.append({
             "gamma_deg": float(g),
@@ -143,6 +157,7 @@ def run_gamma_sweep(
             "revolutions": res.revolutions,
             "averaged_revolutions": res.averaged_revolutions,
             **spread,
+            **single,
             "wall_time_s": time.perf_counter() - t0,
         })
         if log is not None:
@@ -166,6 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--gammas", default="0,-3,-6,-9,-12", help="comma-separated flight-path angles [deg]")
     p.add_argument("--average-revolutions", type=int, default=None, metavar="N",
                    help="revolutions of the rotor-synchronous average of the loads (default: the settings')")
+    add_settings_argument(p)
     args = p.parse_args(list(argv) if argv is not None else None)
     gammas = [float(x) for x in args.gammas.split(",") if x.strip()]
     settings = FULL if args.full else REDUCED
@@ -174,6 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             settings = dataclasses.replace(settings, average_revolutions=args.average_revolutions)
         except ValueError as exc:
             p.error(str(exc))
+    settings = apply_settings_overrides(p, settings, args)
     rep = run_gamma_sweep(gammas, settings, log=lambda m: print(m, file=sys.stderr, flush=True))
     print(json.dumps(rep) if args.json else json.dumps(rep, indent=2))
     return 0

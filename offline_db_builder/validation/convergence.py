@@ -48,6 +48,7 @@ import numpy.typing as npt
 
 from offline_db_builder.loads.free_wake import FreeWakeSettings
 from offline_db_builder.loads.wake.solver import FreeWakeResult
+from offline_db_builder.validation.settings_cli import add_settings_argument, apply_settings_overrides
 
 __all__ = [
     "BVI_TOLERANCE_DB",
@@ -387,6 +388,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--average-revolutions", type=int, default=None, metavar="N",
         help="revolutions of the rotor-synchronous average (≥ 8 adds the spread over 4-revolution blocks)",
     )
+    add_settings_argument(p)
     args = p.parse_args(list(argv) if argv is not None else None)
     if args.case == "hart2" and not hart2_dir().is_dir():
         print(f"HART II data not found in {hart2_dir()} (set PAI_VALIDATION_DIR)", file=sys.stderr)
@@ -397,6 +399,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             base = dataclasses.replace(base, average_revolutions=args.average_revolutions)
     except ValueError as exc:
         p.error(str(exc))
+    base = apply_settings_overrides(p, base, args)
     try:
         rep = run_study(args.case, base)
     except HartDataError as exc:

@@ -53,6 +53,7 @@ from offline_db_builder.validation.hart2_data import (
     read_carpet,
     read_cnm2,
 )
+from offline_db_builder.validation.settings_cli import add_settings_argument, apply_settings_overrides
 
 __all__ = [
     "REDUCED",
@@ -533,6 +534,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--average-revolutions", type=int, default=None, metavar="N",
         help="revolutions of the rotor-synchronous average (≥ 8 adds the carpet maxima of 4-revolution blocks)",
     )
+    add_settings_argument(p)
     args = p.parse_args(list(argv) if argv is not None else None)
     settings = FULL if args.full else REDUCED
     if args.average_revolutions is not None:
@@ -540,6 +542,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             settings = replace(settings, average_revolutions=args.average_revolutions)
         except ValueError as exc:
             p.error(str(exc))
+    settings = apply_settings_overrides(p, settings, args)
     if not hart2_dir().is_dir():
         print(f"HART II data not found in {hart2_dir()} (set PAI_VALIDATION_DIR)", file=sys.stderr)
         return 1

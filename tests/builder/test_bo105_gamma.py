@@ -67,5 +67,39 @@ def test_sweep_reports_the_spread_of_four_revolution_blocks_with_a_long_average(
     assert case["bvi_block_spread_db"] == pytest.approx(hi - lo)
     mean_energy_db = 10.0 * math.log10(0.5 * (10.0 ** (lo / 10.0) + 10.0 ** (hi / 10.0)))
     assert case["bvi_band_db"] <= mean_energy_db + 1e-9
+    # the single revolutions and their energy mean: the synchronous average keeps only the part that repeats,
+    # so its band cannot exceed the energy mean (Σ|mean p_k|² ≤ mean Σ|p_k|² per band), nor a block's average
+    # exceed the energy mean of its revolutions
+    single = case["bvi_single_revolutions_db"]
+    assert len(single) == 8 and all(math.isfinite(x) for x in single)
+    assert case["bvi_energy_mean_db"] == pytest.approx(10.0 * math.log10(np.mean(10.0 ** (np.array(single) / 10.0))))
+    assert case["bvi_band_db"] <= case["bvi_energy_mean_db"] + 1e-9
+    assert max(case["bvi_blocks_db"]) <= 10.0 * math.log10(np.max([
+        np.mean(10.0 ** (np.array(single[i:i + 4]) / 10.0)) for i in (0, 4)])) + 1e-9
     with pytest.raises(SystemExit):
         bo105_gamma.main(["--average-revolutions", "0"])
+
+
+def test_set_overrides_are_parsed_validated_and_reach_the_settings(capsys: pytest.CaptureFixture[str]) -> None:
+    from offline_db_builder.loads.free_wake import FreeWakeSettings, FreeWakeSettingsError
+    from offline_db_builder.validation.settings_cli import parse_overrides
+
+    got = parse_overrides(["periodic_relaxation=0.5", "collocation=weissinger", "elastic=false", "cn_max=null"])
+    assert got == {"periodic_relaxation": 0.5, "collocation": "weissinger", "elastic": False, "cn_max": None}
+    st = FreeWakeSettings().with_overrides(got)
+    assert (st.periodic_relaxation, st.collocation, st.elastic, st.cn_max) == (0.5, "weissinger", False, None)
+    with pytest.raises(FreeWakeSettingsError, match="KEY=VALUE"):
+        parse_overrides(["periodic_relaxation"])
+    with pytest.raises(FreeWakeSettingsError, match="unknown"):
+        FreeWakeSettings().with_overrides({"wake_step": 5.0})
+    # on the command line a bad override is one usage error, before any computation
+    for bad, msg in ((["--set", "n_r=2"], "n_r"), (["--set", "no_such=1"], "unknown"), (["--set", "x"], "KEY=VALUE")):
+        with pytest.raises(SystemExit) as exc:
+            bo105_gamma.main(bad)
+        assert exc.value.code == 2 and msg in capsys.readouterr().err
+    from offline_db_builder.validation import convergence, hart2
+
+    for run in (hart2.main, lambda a: convergence.main(["--case", "bo105", *a])):
+        with pytest.raises(SystemExit) as exc:
+            run(["--set", "periodic_relaxation=2"])
+        assert exc.value.code == 2 and "periodic_relaxation" in capsys.readouterr().err
