@@ -211,6 +211,17 @@ class FreeWakeSettings:
         ``[fuselage_body]`` table (``loads.wake.fuselage.SpheroidFuselage``), to the onset flow of the blades
         and the wake markers. Default False (isolated rotor); True with a vehicle file without that table is
         an error.
+    bound_vortex_quadrature : bool
+        The blades' bound vortices act on the wake markers through the mean of their induction over the load
+        sub-steps of each wake step, along the markers' predicted paths
+        (``loads.wake.biot_savart.lifting_line_step_mean_velocity``), instead of its values at the ends of
+        the step. Near the tip a bound vortex sweeps 1–2 chords past a marker in one wake step, so the end
+        values miss or overstate the impulse of a close passage (0.54 and 0.43 of the mean in the test cases
+        of ``tests/builder/test_free_wake.py``). Default True since 22 Dec 2026: at the 5° step the HART II BL
+        advancing BVI moves from 55.5° to 52.5° (measured 45.7°), the retreating carpet lobe drops by 1 dB and
+        the carpet maximum returns to the advancing lobe (1.04 m from the measured one instead of 3.09 m); the
+        BO105 sweep keeps its shape (Δ 10.5 dB, maximum at −9°). It does not remove the half-step rise of
+        the HART II advancing lobe (+1.8 dB either way; validation/FREE_WAKE_LOG.md). False: the end values.
     """
 
     wake_step_deg: float = 5.0
@@ -247,6 +258,7 @@ class FreeWakeSettings:
     periodic_relaxation: float | None = None
     periodic_relaxation_start: int = 2
     fuselage: bool = False
+    bound_vortex_quadrature: bool = True
 
     def __post_init__(self) -> None:
         checks: list[tuple[str, float, float, float]] = [
@@ -323,6 +335,10 @@ class FreeWakeSettings:
         if not isinstance(self.filament_velocity_average, bool):
             raise FreeWakeSettingsError(
                 f"FreeWakeSettings.filament_velocity_average = {self.filament_velocity_average!r} must be true or false"
+            )
+        if not isinstance(self.bound_vortex_quadrature, bool):
+            raise FreeWakeSettingsError(
+                f"FreeWakeSettings.bound_vortex_quadrature = {self.bound_vortex_quadrature!r} must be true or false"
             )
         if not isinstance(self.fuselage, bool):
             raise FreeWakeSettingsError(f"FreeWakeSettings.fuselage = {self.fuselage!r} must be true or false")
@@ -404,6 +420,7 @@ class FreeWakeSettings:
             inboard_far_wake=None if self.inboard_far_wake is None else bool(self.inboard_far_wake),
             periodic_relaxation=None if self.periodic_relaxation is None else float(self.periodic_relaxation),
             periodic_relaxation_start=int(self.periodic_relaxation_start),
+            bound_vortex_quadrature=bool(self.bound_vortex_quadrature),
         )
 
 

@@ -18,6 +18,7 @@ from offline_db_builder.loads.free_wake import (
 from offline_db_builder.loads.wake.biot_savart import (
     LAMB_OSEEN_ALPHA,
     induced_velocity_segments,
+    lifting_line_step_mean_velocity,
     squire_core_radius,
     vatistas_swirl_velocity,
 )
@@ -64,6 +65,50 @@ def test_straight_segment_matches_infinite_line_and_semi_infinite_end() -> None:
         np.array([1.0]), np.array([1e-4]),
     )
     assert v[0, 2] == pytest.approx(0.5 / (2 * math.pi * 0.5), rel=1e-5)
+
+
+def _swept_line(x_line: np.ndarray, gamma: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+    """Edges (n_t, 1 blade, 2, 3) and Γ (n_t, 1, 1) of a long line vortex along +y at x = x_line, z = 0."""
+    edges = np.zeros((x_line.size, 1, 2, 3))
+    edges[:, 0, :, 0] = x_line[:, None]
+    edges[:, 0, 0, 1], edges[:, 0, 1, 1] = -1.0e4, 1.0e4
+    return edges, np.full((x_line.size, 1, 1), gamma)
+
+
+def test_step_mean_of_a_swept_lifting_line_is_the_time_mean_of_the_biot_savart_law() -> None:
+    # A line vortex Γ ŷ sweeping at constant speed past a point at distance h below its path induces
+    # v = Γ/(2π) (−h, 0, x) / (x² + h²) (Katz & Plotkin, Low-Speed Aerodynamics, eq. 2.72). Its time mean
+    # over a sweep x ∈ [−L, L] is v̄_x = −Γ atan(L/h) / (2π L), v̄_z = 0; over x ∈ [0, 2L],
+    # v̄_z = Γ ln((4L² + h²)/h²) / (8π L). The sizes are those of the HART II advancing side: the blade
+    # sweeps 0.15 m (1.2 chords) in a 5° wake step at 0.85 R, the vortex passes 0.06 m (0.5 c) below it.
+    gamma, h, half = 3.0, 0.06, 0.075
+    p = np.array([[0.0, 0.0, -h]])
+    exact_x = -gamma * math.atan(half / h) / (2 * math.pi * half)
+    exact_z = gamma * math.log((4 * half**2 + h**2) / h**2) / (8 * math.pi * half)
+    for n_sub, rel in ((200, 1e-4), (10, 0.02)):
+        x = np.linspace(-half, half, n_sub + 1)
+        edges, g = _swept_line(x, gamma)
+        v = lifting_line_step_mean_velocity(np.repeat(p[None], n_sub + 1, axis=0), edges, g, 1e-4)
+        assert v[0, 0] == pytest.approx(exact_x, rel=rel)
+        assert abs(v[0, 2]) < 1e-9 * abs(exact_x)
+        edges, g = _swept_line(x + half, gamma)
+        v = lifting_line_step_mean_velocity(np.repeat(p[None], n_sub + 1, axis=0), edges, g, 1e-4)
+        assert v[0, 2] == pytest.approx(exact_z, rel=rel)
+    # the two ends of the step alone (what the markers saw before) miss the impulse: the mean of the end
+    # values, h L/(L² + h²) / atan(L/h) = 0.54 of the mean in x for the symmetric sweep and
+    # 4L² / ((4L² + h²) ln((4L² + h²)/h²)) = 0.43 of it in z for the sweep that starts above the point
+    edges, g = _swept_line(np.array([-half, half]), gamma)
+    ends = lifting_line_step_mean_velocity(np.repeat(p[None], 2, axis=0), edges, g, 1e-4)
+    ratio_x = h * half / (half**2 + h**2) / math.atan(half / h)
+    assert ends[0, 0] / exact_x == pytest.approx(ratio_x, rel=1e-6) and ratio_x == pytest.approx(0.544, abs=1e-3)
+    edges, g = _swept_line(np.array([0.0, 2 * half]), gamma)
+    ends = lifting_line_step_mean_velocity(np.repeat(p[None], 2, axis=0), edges, g, 1e-4)
+    ratio_z = 4 * half**2 / ((4 * half**2 + h**2) * math.log((4 * half**2 + h**2) / h**2))
+    assert ends[0, 2] / exact_z == pytest.approx(ratio_z, rel=1e-6) and ratio_z == pytest.approx(0.435, abs=1e-3)
+    with pytest.raises(ValueError, match="first axis"):
+        lifting_line_step_mean_velocity(np.zeros((1, 1, 3)), edges[:1], g[:1], 1e-4)
+    with pytest.raises(ValueError, match="panels to edges"):
+        lifting_line_step_mean_velocity(np.zeros((2, 1, 3)), edges, np.zeros((2, 1, 2)), 1e-4)
 
 
 def test_polygon_ring_on_axis_in_both_kernels_and_inert_segments_skipped() -> None:
@@ -368,6 +413,30 @@ def test_rolled_up_wake_has_no_inboard_filaments_and_keeps_the_trim() -> None:
     lam = float((res.induced_inflow_ratio * w).sum(axis=1).mean() / w.sum())
     v_mom = -2.5 + math.sqrt(2.5**2 + res.thrust_n / (2 * 1.2055 * math.pi * 4.0))
     assert lam * 109.12 * 2.0 / v_mom > 1.0
+
+
+def test_bound_vortex_quadrature_reaches_the_solver_and_keeps_the_edgewise_loads() -> None:
+    # The quadrature changes how the bound vortices move the wake markers, not the loads model: on a coarse
+    # edgewise rotor (the HART II rotor, μ = 0.15, PC2B marching) the trimmed loads stay those of the end-point
+    # rule within the marching's own sensitivity, and the wake stays bounded.
+    from offline_db_builder.validation import hart2
+
+    coarse = replace(hart2.REDUCED, wake_step_deg=15.0, load_step_deg=3.0, n_r=10, wake_revolutions=1.0,
+                     min_revolutions=3, max_revolutions=4, average_revolutions=1)
+    model = hart2.hart2_model(coarse)
+    runs = {}
+    for quad in (False, True):
+        ss = replace(coarse, bound_vortex_quadrature=quad).solver_settings()
+        assert ss.bound_vortex_quadrature is quad
+        runs[quad] = run_free_wake(model, ss, record_markers=True)
+    plain, quad = runs[False], runs[True]
+    assert quad.thrust_n == pytest.approx(plain.thrust_n, rel=0.01)
+    assert quad.cn_m2.mean() == pytest.approx(plain.cn_m2.mean(), rel=0.02)
+    assert np.all(np.isfinite(quad.tip_marker_history))
+    # the markers do move differently: the two wakes are not the same state
+    assert not np.allclose(quad.tip_marker_history, plain.tip_marker_history, atol=1e-6)
+    with pytest.raises(FreeWakeSettingsError, match="bound_vortex_quadrature"):
+        FreeWakeSettings(bound_vortex_quadrature="yes")  # type: ignore[arg-type]
 
 
 def test_settings_validation() -> None:

@@ -33,6 +33,7 @@ import numpy.typing as npt
 __all__ = [
     "LAMB_OSEEN_ALPHA",
     "induced_velocity_segments",
+    "lifting_line_step_mean_velocity",
     "squire_core_radius",
     "vatistas_swirl_velocity",
 ]
@@ -213,4 +214,57 @@ def induced_velocity_segments(
             _induced_kernel(p, *args)
         else:
             _induced_kernel_serial(p, *args)
+    return out
+
+
+def lifting_line_step_mean_velocity(
+    points_m: Array, edges_m: Array, circulation_m2_s: Array, core_radius_m: float
+) -> Array:
+    """Mean over one time step of the velocity that moving lifting lines induce along marker paths.
+
+    A blade's bound vortex sweeps 1–2 chords past a wake marker in one wake step near the tip, so its
+    induction on the marker is an impulse that the ends of the step do not sample: the trapezoidal rule over
+    the sub-steps of the blade loads is the mean that the marker convection needs,
+
+        v̄ = (1/M) [½ v(t_0) + v(t_1) + … + v(t_{M−1}) + ½ v(t_M)],
+
+    with v(t_m) the Biot–Savart velocity (``induced_velocity_segments``, Vatistas n = 2 core) of the
+    bound-vortex segments at t_m at the marker positions at t_m.
+
+    Parameters
+    ----------
+    points_m : ndarray (M + 1, n_p, 3)
+        Marker positions at the M + 1 instants t_0 … t_M. [m]
+    edges_m : ndarray (M + 1, n_b, n_r + 1, 3)
+        Panel edges of the lifting lines (quarter-chord lines) at the same instants. [m]
+    circulation_m2_s : ndarray (M + 1, n_b, n_r)
+        Bound circulation of each panel at the same instants. [m²/s]
+    core_radius_m : float
+        Core radius of the bound-vortex segments. [m]
+
+    Returns
+    -------
+    ndarray (n_p, 3)
+        Step-mean induced velocity at the markers. [m/s]
+    """
+    p = np.asarray(points_m, dtype=float)
+    e = np.asarray(edges_m, dtype=float)
+    g = np.asarray(circulation_m2_s, dtype=float)
+    n_t = p.shape[0]
+    if n_t < 2 or e.shape[0] != n_t or g.shape[0] != n_t or g.shape[1:] != e.shape[1:-2] + (e.shape[-2] - 1,):
+        raise ValueError(
+            f"lifting_line_step_mean_velocity: points {p.shape}, edges {e.shape} and circulation {g.shape} "
+            "must share the first axis (≥ 2 instants) and match panels to edges"
+        )
+    weights = np.full(n_t, 1.0 / (n_t - 1))
+    weights[[0, -1]] *= 0.5
+    out = np.zeros(p.shape[1:])
+    for w, p_m, e_m, g_m in zip(weights, p, e, g, strict=True):
+        out += w * induced_velocity_segments(
+            p_m,
+            e_m[:, :-1].reshape(-1, 3),
+            e_m[:, 1:].reshape(-1, 3),
+            g_m.reshape(-1),
+            np.full(g_m.size, float(core_radius_m)),
+        )
     return out

@@ -68,7 +68,11 @@ import numpy as np
 import numpy.typing as npt
 
 from offline_db_builder.loads.elastic import BladeStructure, ModalBlade, newmark_modal_step
-from offline_db_builder.loads.wake.biot_savart import induced_velocity_segments, squire_core_radius
+from offline_db_builder.loads.wake.biot_savart import (
+    induced_velocity_segments,
+    lifting_line_step_mean_velocity,
+    squire_core_radius,
+)
 from offline_db_builder.loads.wake.fuselage import SpheroidFuselage
 from offline_db_builder.loads.wake.unsteady import IndicialState, leishman_beddoes_attached_step
 
@@ -200,6 +204,7 @@ class SolverSettings:
     semi_infinite_closure: bool = False
     periodic_relaxation: float | None = None
     periodic_relaxation_start: int = 2
+    bound_vortex_quadrature: bool = False
 
 
 @dataclass
@@ -1089,8 +1094,19 @@ def run_free_wake(
             out_mask[:, :, n_near - 1], edge_core, dual_vortex=st.dual_vortex, rule=st.dual_vortex_rule,
         )
 
-    def marker_velocity(wk: _Wake, blade_edges: Array, g_bound: Array) -> Array:
-        """Velocity of every marker of ``wk`` (free stream + all filaments and the bound vortices). [m/s]"""
+    def bound_velocity(points: Array, blade_edges: Array, g_bound: Array) -> Array:
+        """Velocity induced at ``points`` by the blades' bound vortices (lifting lines). [m/s]"""
+        return induced_velocity_segments(
+            points,
+            blade_edges[:, :-1].reshape(-1, 3),
+            blade_edges[:, 1:].reshape(-1, 3),
+            g_bound.reshape(-1),
+            np.full(nb * n_r, nw_core),
+        )
+
+    def marker_velocity(wk: _Wake, blade_edges: Array, g_bound: Array, bound: bool = True) -> Array:
+        """Velocity of every marker of ``wk`` (free stream + all filaments and, with ``bound``, the bound
+        vortices). [m/s]"""
         segs = [
             connector_segments(wk, near_out),
             tip_segments(wk.tip, wk.g_tip, far_cores(wk.g_tip), False),
@@ -1100,13 +1116,16 @@ def run_free_wake(
             ),
             tip_segments(wk.tip2, wk.g_tip2, far_cores(wk.g_tip2), True),
             far_wake_of(wk, wk),
-            (
-                blade_edges[:, :-1].reshape(-1, 3),
-                blade_edges[:, 1:].reshape(-1, 3),
-                g_bound.reshape(-1),
-                np.full(nb * n_r, nw_core),
-            ),
         ]
+        if bound:
+            segs.append(
+                (
+                    blade_edges[:, :-1].reshape(-1, 3),
+                    blade_edges[:, 1:].reshape(-1, 3),
+                    g_bound.reshape(-1),
+                    np.full(nb * n_r, nw_core),
+                )
+            )
         pts_all = wk.points()
         n_tip2 = wk.tip2.size // 3
         # without the dual vortex the second tip chain never carries circulation: its markers only follow
@@ -1133,6 +1152,11 @@ def run_free_wake(
             f"convection_scheme = {st.convection_scheme!r} must be one of {[*CONVECTION_SCHEMES, 'auto']}"
         )
     pc2b = convection_scheme_active(st, model) == "pc2b"
+    # the bound vortices sweep 1–2 chords past a wake marker in one wake step near the tip: their induction
+    # on the markers is impulsive, and sampling it at the ends of the step kicks a marker passing close to a
+    # blade by a fraction of a chord at random. With the quadrature it is the trapezoidal mean over the load
+    # sub-steps along the marker's predicted path instead.
+    bound_quadrature = bool(st.bound_vortex_quadrature)
     pts_prev: Array | None = None  # marker positions one wake step back (PC2B corrector)
     rollup_weights: list[Array] = []  # |Γ| weights of the roll-up centroids of the current step
     n_average = max(1, int(st.average_revolutions))
@@ -1157,9 +1181,13 @@ def run_free_wake(
             core_tip2 = far_cores(wake.g_tip2)
             core_root = np.full_like(wake.g_root, root_core)
             core_near = np.broadcast_to(edge_core[None, :, None], wake.g_near.shape).copy()
-            v_m = marker_velocity(wake, geo[0], gamma)
+            v_m = marker_velocity(wake, geo[0], gamma, bound=not bound_quadrature)
             v_use = v_m if v_prev is None else 1.5 * v_m - 0.5 * v_prev
             v_prev = v_m
+            n_eval_b = pts.shape[0] - (0 if st.dual_vortex else wake.tip2.size // 3)
+            v_bound_mean = np.zeros_like(pts)
+            # instants of the step for the bound-vortex mean: marker positions, lifting lines, Γ
+            bound_samples: list[tuple[Array, Array, Array]] = [(pts[:n_eval_b], geo[0], gamma)]
             # old segments for the sub-steps: chains from age 0 on (advected), without the attached head
             for sub in range(1, n_sub + 1):
                 tau = sub * dt
@@ -1287,6 +1315,8 @@ def run_free_wake(
                     g_it = 0.4 * g_it + 0.6 * g_target
                 gamma = 0.5 * speed * c * cn_c
                 ind_state = new_state
+                if bound_quadrature:
+                    bound_samples.append((p_adv[:n_eval_b], edges, gamma))
                 if not np.all(np.isfinite(gamma)):
                     raise WakeSolverError(f"free-wake solution diverged at revolution {rev}, step {step}")
                 cd = model.cd0 + model.cd2 * (alpha_e - model.alpha_zero_lift_rad) ** 2
@@ -1329,7 +1359,16 @@ def run_free_wake(
                 rec["alpha"][i_rec] = alpha[0]
                 rec["lam_i"][i_rec] = -np.einsum("rk,rk->r", v_ind[0], e_n[0]) / (om * big_r)
             # --- end of wake step: shift ages, attach new markers at the blade ---
-            p_new = pts + dt_w * v_use
+            if bound_quadrature:
+                v_bound_mean[:n_eval_b] = lifting_line_step_mean_velocity(
+                    np.stack([b[0] for b in bound_samples]),
+                    np.stack([b[1] for b in bound_samples]),
+                    np.stack([b[2] for b in bound_samples]),
+                    nw_core,
+                )
+                if not st.dual_vortex:
+                    v_bound_mean[n_eval_b:] = v_bound_mean[: wake.tip.size // 3]
+            p_new = pts + dt_w * (v_use + v_bound_mean)
             adv = _Wake(nb, n_far, n_near, n_edge, n_root)
             adv.set_points(p_new)
             if n_rig:
@@ -1386,7 +1425,31 @@ def run_free_wake(
             if pc2b and pts_prev is not None:
                 # PC2B corrector: velocities at the predicted markers of ψ_{n+1} (blades and Γ of ψ_{n+1})
                 v_pred = _Wake(nb, n_far, n_near, n_edge, n_root)
-                v_pred.set_points(marker_velocity(wake, edges, gamma))
+                if bound_quadrature:
+                    # wake part at the predicted markers; bound part: the step mean along each marker's path
+                    # (the marker of age index k at ψ_n is index k + 1 at ψ_{n+1}), and for the markers just
+                    # attached to the blades the bound vortices of ψ_{n+1}
+                    v_bm = _Wake(nb, n_far, n_near, n_edge, n_root)
+                    v_bm.set_points(v_bound_mean)
+                    v_bp = _Wake(nb, n_far, n_near, n_edge, n_root)
+                    v_bp.set_points(marker_velocity(wake, edges, gamma, bound=False))
+                    heads = np.concatenate(
+                        [wake.tip[:, 0], wake.root[:, :, 0].reshape(-1, 3), wake.near[:, :, 0].reshape(-1, 3)]
+                    )
+                    v_head = bound_velocity(heads, edges, gamma)
+                    i1, i2 = nb, nb + nb * n_root
+                    v_bp.tip[:, 1:] += v_bm.tip[:, :-1]
+                    v_bp.tip[:, 0] += v_head[:i1]
+                    v_bp.tip2[:, 1:] += v_bm.tip2[:, :-1]
+                    v_bp.tip2[:, 0] += v_head[:i1]
+                    if n_root:
+                        v_bp.root[:, :, 1:] += v_bm.root[:, :, :-1]
+                        v_bp.root[:, :, 0] += v_head[i1:i2].reshape(nb, n_root, 3)
+                    v_bp.near[:, :, 1:] += v_bm.near[:, :, :-1]
+                    v_bp.near[:, :, 0] += v_head[i2:].reshape(nb, n_edge, 3)
+                    v_pred.set_points(v_bp.points())
+                else:
+                    v_pred.set_points(marker_velocity(wake, edges, gamma))
                 now = _Wake(nb, n_far, n_near, n_edge, n_root)
                 now.set_points(pts)
                 before = _Wake(nb, n_far, n_near, n_edge, n_root)
